@@ -10,8 +10,14 @@
 # Each ratio line checks that both found the same breakpoints. Exits non-zero if they differ.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-full=0
-for a in "$@"; do [ "$a" = "--full" ] && full=1; done
+full=0 only=""
+for a in "$@"; do
+  case "$a" in
+    --full) full=1 ;;
+    --only=*) only=${a#--only=} ;;  # e.g. --only=pelt:100000 runs that one ruptures comparison alone
+    *) echo "usage: $0 [--full] [--only=dynp|pelt:N]" >&2; exit 2 ;;
+  esac
+done
 PY=.venv/bin/python
 cargo build --release --quiet --example segment_timing
 BIN=target/release/examples/segment_timing
@@ -54,6 +60,10 @@ PY
 }
 
 status=0
+if [ -n "$only" ]; then
+  run_pair "${only%%:*}" "${only##*:}" || status=1
+  exit $status
+fi
 run_pair dynp 500 || status=1
 [ $full = 1 ] && { run_pair dynp 2000 || status=1; }
 run_pair pelt 2000 || status=1
