@@ -6,7 +6,10 @@
 //! `understand` (primitives, episodes) → `annotation` → `write` (Take + annotation → files).
 //! Readers know nothing of segmentation; solvers nothing of formats; writers nothing of how a segment was
 //! found.
-#![forbid(unsafe_code)]
+//!
+//! No `unsafe` anywhere but one audited line: calling the AVX2 build of the newton cost's inner loop
+//! after the CPU was found to have AVX2 (`segment::newton`, lanes).
+#![deny(unsafe_code)]
 
 pub mod analysis;
 pub mod annotation;

@@ -35,6 +35,36 @@ pub trait Cost: Sync {
         (self.error(a, b), self.error_linf(a, b))
     }
 
+    /// `out[j] = error(lo + j, b)` for every `j < out.len()`: the edges ending at one boundary, which is
+    /// how the solvers ask. Models override it to share work across a column; the values must equal
+    /// [`Cost::error`]'s exactly.
+    fn column(&self, b: usize, lo: usize, out: &mut [f64]) {
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = self.error(lo + j, b);
+        }
+    }
+
+    /// [`Cost::column`] for [`Cost::error_both`]: `(sum[j], linf[j]) = error_both(lo + j, b)`.
+    fn column_both(&self, b: usize, lo: usize, sum: &mut [f64], linf: &mut [f64]) {
+        for (j, (s, l)) in sum.iter_mut().zip(linf.iter_mut()).enumerate() {
+            (*s, *l) = self.error_both(lo + j, b);
+        }
+    }
+
+    /// True when every edge costs exactly 0 (a body whose markers never move): solvers may then fill
+    /// their tables without asking for a single cost.
+    fn is_zero(&self) -> bool {
+        false
+    }
+
+    /// `(g, g∞)` with `g <= error(a, b)` and `g∞ <= error_linf(a, b)`, such that neither ever decreases
+    /// when the segment grows: for `[a, b) ⊆ [a', b')`, `g(a, b) <= error(a', b')`, and the same for `g∞`.
+    /// Solvers use it to skip every edge that provably costs more than a known bound; `None` (the
+    /// default) when the model has no such bound.
+    fn lower_bound(&self, _a: usize, _b: usize) -> Option<(f64, f64)> {
+        None
+    }
+
     /// The fitted model parameters on `[a, b)` (model-specific; documented by each model).
     fn params(&self, a: usize, b: usize) -> Vec<f64>;
 
@@ -67,6 +97,18 @@ impl<C: Cost + ?Sized> Cost for &C {
     }
     fn error_both(&self, a: usize, b: usize) -> (f64, f64) {
         (**self).error_both(a, b)
+    }
+    fn column(&self, b: usize, lo: usize, out: &mut [f64]) {
+        (**self).column(b, lo, out)
+    }
+    fn column_both(&self, b: usize, lo: usize, sum: &mut [f64], linf: &mut [f64]) {
+        (**self).column_both(b, lo, sum, linf)
+    }
+    fn lower_bound(&self, a: usize, b: usize) -> Option<(f64, f64)> {
+        (**self).lower_bound(a, b)
+    }
+    fn is_zero(&self) -> bool {
+        (**self).is_zero()
     }
     fn params(&self, a: usize, b: usize) -> Vec<f64> {
         (**self).params(a, b)

@@ -12,7 +12,11 @@
 //!    squares;
 //! 4. reconstruction `p̂(n) = o + r_i·(cos θ̂ e₁ + sin θ̂ e₂)`; error = sum of `|q - p̂|²` (eq. 1).
 //!
-//! [`NewtonDirect`] does exactly that, O(length) per edge. [`Newton`] is the fast O(1)-per-edge form:
+//! Markers that never move (at the joint centre, or fixed in the parent's frame) have no angle; both forms
+//! leave them out ([`moving_markers`]).
+//!
+//! [`NewtonDirect`] does exactly that, O(length) per edge. [`Newton`] is the fast O(1)-per-edge form (its
+//! columns, every edge ending at one boundary, are evaluated 8 edges at a time in `lanes`, bit-identical):
 //! - the plane fit from prefix sums of `q` and `q qᵀ` and a closed-form 3×3 eigen-solve (exact); the
 //!   out-of-plane part of the error is the smallest eigenvalue (exact);
 //! - the angle is not measured per segment with atan2 but from a per-frame cumulative rotation vector
@@ -26,6 +30,8 @@
 //!
 //! `tests` and `scripts/bench_segment.sh` measure how far apart the two are. Parameters
 //! ([`Cost::params`]): `[ω (rad/frame), τ (rad/frame²), axis x, y, z]` then per marker `[θ_i, r_i]`.
+
+mod lanes;
 
 use super::cost::Cost;
 use super::signal::power_sum;
@@ -171,6 +177,37 @@ fn plane_normal(s: &Sym, centroid: V3) -> (f64, V3) {
     (lmin, u)
 }
 
+/// How far (metres) a marker may stray from its first valid position and still count as not moving.
+pub const STILL: f64 = 1e-9;
+
+/// The body's markers that move. A marker that never leaves its first position (by more than [`STILL`])
+/// sits at the joint or is fixed in the parent's frame: it has no angle for eq. 7 to fit, so the model
+/// leaves it out. It has no error to contribute, and kept in it would only pull the shared `ω, τ` of the
+/// other markers towards 0. A body with no moving marker has zero error on every segment.
+pub fn moving_markers(t: &BodyTrajectories) -> BodyTrajectories {
+    let moves = |i: usize| {
+        let mut first = None;
+        (0..t.frames).filter_map(|f| t.get(f, i)).any(|q| {
+            let p = *first.get_or_insert(q);
+            (0..3).any(|k| (q[k] - p[k]).abs() > STILL)
+        })
+    };
+    let keep: Vec<usize> = (0..t.markers).filter(|&i| moves(i)).collect();
+    if keep.len() == t.markers {
+        return t.clone();
+    }
+    let mut positions = Vec::with_capacity(t.frames * keep.len());
+    let mut valid = Vec::with_capacity(t.frames * keep.len());
+    for f in 0..t.frames {
+        for &i in &keep {
+            let k = f * t.markers + i;
+            positions.push(t.positions.get(k).copied().unwrap_or([f64::NAN; 3]));
+            valid.push(t.valid.get(k).copied().unwrap_or(false));
+        }
+    }
+    BodyTrajectories { frames: t.frames, markers: keep.len(), positions, valid }
+}
+
 /// The rotation vector (axis · angle) taking direction `a` to direction `b` about the origin.
 #[inline]
 fn rotvec(a: V3, b: V3) -> V3 {
@@ -264,7 +301,9 @@ struct MarkerFit {
 impl NewtonDirect {
     /// Keeps the trajectories (and the per-frame rotation steps that orient the planes).
     pub fn new(t: &BodyTrajectories) -> NewtonDirect {
-        NewtonDirect { traj: t.clone(), phi: cumulative_rotation(t) }
+        let t = moving_markers(t);
+        let phi = cumulative_rotation(&t);
+        NewtonDirect { traj: t, phi }
     }
 
     /// (params, (ω, τ), per-marker fit and phase θ_i).
@@ -408,6 +447,9 @@ impl Cost for NewtonDirect {
     fn params(&self, a: usize, b: usize) -> Vec<f64> {
         self.fit(a, b).0
     }
+    fn is_zero(&self) -> bool {
+        self.traj.markers == 0
+    }
     fn name(&self) -> String {
         "newton-direct".into()
     }
@@ -452,6 +494,40 @@ fn mono(v: V3, e: (i32, i32, i32, f64)) -> f64 {
     v[0].powi(e.0) * v[1].powi(e.1) * v[2].powi(e.2)
 }
 
+/// The weight `r̄²` of the squared angle residual: `Σρ²/L`; for a marker on the axis (`ρ ≈ 0`, where
+/// `κ = 1`), `Σ|q|²/L`, so that the weight is never below the mean `|q|²` (what [`Newton`]'s lower bound
+/// relies on; the angle residual of such a marker is a twist that moves it by ~0 anyway).
+#[inline(always)]
+fn angle_weight(rho2: f64, q2: f64, inv: f64) -> f64 {
+    if rho2 > 1e-12 * q2 { rho2 * inv } else { q2 * inv }
+}
+
+/// `(Σ|q|⁴, Σ|q|²(q·u)², Σ(q·u)⁴)` from the 15 quartic moments (order of [`QUARTIC`]).
+#[inline(always)]
+fn quartic_terms(m4: &[f64; 15], u: V3) -> (f64, f64, f64) {
+    let q4 = m4[0] + m4[1] + m4[2] + 2.0 * (m4[9] + m4[10] + m4[11]);
+    let q2u2 = u[0] * u[0] * (m4[0] + m4[9] + m4[10])
+        + u[1] * u[1] * (m4[9] + m4[1] + m4[11])
+        + u[2] * u[2] * (m4[10] + m4[11] + m4[2])
+        + 2.0 * u[0] * u[1] * (m4[3] + m4[5] + m4[14])
+        + 2.0 * u[0] * u[2] * (m4[4] + m4[7] + m4[13])
+        + 2.0 * u[1] * u[2] * (m4[6] + m4[8] + m4[12]);
+    let (x2, y2, z2) = (u[0] * u[0], u[1] * u[1], u[2] * u[2]);
+    let u4 = x2 * x2 * m4[0]
+        + y2 * y2 * m4[1]
+        + z2 * z2 * m4[2]
+        + 4.0
+            * (x2 * u[0] * u[1] * m4[3]
+                + x2 * u[0] * u[2] * m4[4]
+                + y2 * u[1] * u[0] * m4[5]
+                + y2 * u[1] * u[2] * m4[6]
+                + z2 * u[2] * u[0] * m4[7]
+                + z2 * u[2] * u[1] * m4[8])
+        + 6.0 * (x2 * y2 * m4[9] + x2 * z2 * m4[10] + y2 * z2 * m4[11])
+        + 12.0 * (x2 * u[1] * u[2] * m4[12] + y2 * u[0] * u[2] * m4[13] + z2 * u[0] * u[1] * m4[14]);
+    (q4, q2u2, u4)
+}
+
 /// The fast O(1)-per-edge form of the seed's model (see the module docs for the approximation).
 #[derive(Debug, Clone)]
 pub struct Newton {
@@ -459,8 +535,25 @@ pub struct Newton {
     m: usize,
     acc: Vec<Acc>,
     phi: Vec<V3>,
+    /// `w = n + 1`; `cols[(i * FIELDS + field) * w + f]`: the prefix sums of `acc` again, field-major per
+    /// marker, for the lane batches of [`lanes`].
+    w: usize,
+    cols: Vec<f64>,
+    /// Per segment length `len` (no gap), at `k * w + (n - len)`: the centred time moments `C11, C12, C22`,
+    /// `Σt, Σt²` and `1/len` (k = 0..6), so that a lane batch, whose lengths fall as `a` rises, reads
+    /// them as contiguous runs.
+    times: Vec<f64>,
+    /// Per marker: the least `|q|²` over its valid samples (the angle weight never falls below it).
+    qmin2: Vec<f64>,
+    /// Per marker: the out-of-plane error `λ_min(S)` of the whole take (plus rounding), which no
+    /// segment's exceeds.
+    plane_max: Vec<f64>,
 }
 
+/// The weights `β` tried by [`Newton::marker_lower_bound`].
+const BETAS: [f64; 8] = [1.0, 4.0, 16.0, 64.0, 256.0, 1024.0, 4096.0, 16384.0];
+
+#[inline]
 fn sym_outer(a: V3, b: V3) -> Sym {
     [a[0] * b[0], a[1] * b[1], a[2] * b[2], a[0] * b[1], a[0] * b[2], a[1] * b[2]]
 }
@@ -491,6 +584,7 @@ struct FastMarker {
 impl Newton {
     /// Prepares the prefix sums for one body.
     pub fn new(t: &BodyTrajectories) -> Newton {
+        let t = &moving_markers(t);
         let (n, m) = (t.frames, t.markers);
         let phi = cumulative_rotation(t);
         let mut acc = vec![Acc::default(); (n + 1) * m];
@@ -519,7 +613,59 @@ impl Newton {
                 acc[(f + 1) * m + i] = s;
             }
         }
-        Newton { n, m, acc, phi }
+        let w = n + 1;
+        let mut cols = vec![0.0; m * lanes::FIELDS * w];
+        for f in 0..=n {
+            for i in 0..m {
+                let s = &acc[f * m + i];
+                let mut put = |field: usize, v: f64| cols[(i * lanes::FIELDS + field) * w + f] = v;
+                put(lanes::F_CNT, s.t[0] as f64);
+                for k in 0..3 {
+                    put(lanes::F_Q + k, s.q[k]);
+                    put(lanes::F_PHI + k, s.phi[k]);
+                    put(lanes::F_NPHI + k, s.nphi[k]);
+                    put(lanes::F_N2PHI + k, s.n2phi[k]);
+                    put(lanes::F_PHI_AT + k, if f < n { phi[f * m + i][k] } else { 0.0 });
+                }
+                for k in 0..6 {
+                    put(lanes::F_QQ + k, s.qq[k]);
+                    put(lanes::F_PP + k, s.pp[k]);
+                }
+                for k in 0..15 {
+                    put(lanes::F_Q4 + k, s.q4[k]);
+                }
+            }
+        }
+        let mut times = vec![0.0; 6 * w];
+        for len in 1..=n {
+            let (s1, s2, s3, s4) =
+                (power_sum(len, 1), power_sum(len, 2), power_sum(len, 3), power_sum(len, 4));
+            let inv = 1.0 / len as f64;
+            let vals =
+                [s2 - s1 * s1 * inv, (s3 - s1 * s2 * inv) * 0.5, (s4 - s2 * s2 * inv) * 0.25, s1, s2, inv];
+            for (k, v) in vals.into_iter().enumerate() {
+                times[k * w + n - len] = v;
+            }
+        }
+        let qmin2 = (0..m)
+            .map(|i| (0..n).filter_map(|f| t.get(f, i)).map(|q| dot(q, q)).fold(f64::INFINITY, f64::min))
+            .map(|v| if v.is_finite() { v } else { 0.0 })
+            .collect();
+        let plane_max = (0..m)
+            .map(|i| {
+                let (lo, hi) = (&acc[i], &acc[n * m + i]);
+                let cnt = (hi.t[0] - lo.t[0]) as f64;
+                if cnt == 0.0 {
+                    return 0.0;
+                }
+                let q = sub(hi.q, lo.q);
+                let so = sym_outer(scale(q, 1.0 / cnt), q);
+                let s: Sym = std::array::from_fn(|k| (hi.qq[k] - lo.qq[k]) - so[k]);
+                let size = hi.qq[0] + hi.qq[1] + hi.qq[2];
+                smallest_eigenvalue_closed_form(&s).max(0.0) * (1.0 + 1e-7) + 1e-9 * size
+            })
+            .collect();
+        Newton { n, m, acc, phi, w, cols, times, qmin2, plane_max }
     }
 
     #[inline]
@@ -529,38 +675,7 @@ impl Newton {
         if cnt == 0 {
             return None;
         }
-        let l = cnt as f64;
-        let (c11, c12, c22, t1, t2) = if cnt as usize == b - a {
-            // No gap: t runs over 0..L, closed forms (positive terms, no cancellation to speak of).
-            let len = b - a;
-            let (s1, s2, s3, s4) =
-                (power_sum(len, 1), power_sum(len, 2), power_sum(len, 3), power_sum(len, 4));
-            (s2 - s1 * s1 / l, (s3 - s1 * s2 / l) / 2.0, (s4 - s2 * s2 / l) / 4.0, s1, s2)
-        } else {
-            // Σ t^k with t = n - a over the valid frames, exact in integers.
-            let mut raw = [0i128; 5];
-            for k in 0..5 {
-                raw[k] = hi.t[k] - lo.t[k];
-            }
-            let na = -(a as i128);
-            let binom: [[i128; 5]; 5] =
-                [[1, 0, 0, 0, 0], [1, 1, 0, 0, 0], [1, 2, 1, 0, 0], [1, 3, 3, 1, 0], [1, 4, 6, 4, 1]];
-            let mut ts = [0i128; 5];
-            for k in 0..5 {
-                let mut pw = 1i128;
-                for j in (0..=k).rev() {
-                    ts[k] += binom[k][j] * pw * raw[j];
-                    pw *= na;
-                }
-            }
-            (
-                (cnt * ts[2] - ts[1] * ts[1]) as f64 / l,
-                (cnt * ts[3] - ts[1] * ts[2]) as f64 / (2.0 * l),
-                (cnt * ts[4] - ts[2] * ts[2]) as f64 / (4.0 * l),
-                ts[1] as f64,
-                ts[2] as f64,
-            )
-        };
+        let (c11, c12, c22, t1, t2, inv) = self.time_moments(a, b, i);
         let af = a as f64;
         let mut q = [0.0; 3];
         let mut sphi = [0.0; 3];
@@ -573,7 +688,7 @@ impl Newton {
             stphi[k] = snphi - af * sphi[k];
             st2phi[k] = (hi.n2phi[k] - lo.n2phi[k]) - 2.0 * af * snphi + af * af * sphi[k];
         }
-        let c = scale(q, 1.0 / l);
+        let c = scale(q, inv);
         let mut qq = [0.0; 6];
         let mut pp = [0.0; 6];
         for k in 0..6 {
@@ -598,40 +713,130 @@ impl Newton {
         for k in 0..15 {
             m4[k] = hi.q4[k] - lo.q4[k];
         }
-        let q4 = m4[0] + m4[1] + m4[2] + 2.0 * (m4[9] + m4[10] + m4[11]);
-        let q2u2 = u[0] * u[0] * (m4[0] + m4[9] + m4[10])
-            + u[1] * u[1] * (m4[9] + m4[1] + m4[11])
-            + u[2] * u[2] * (m4[10] + m4[11] + m4[2])
-            + 2.0 * u[0] * u[1] * (m4[3] + m4[5] + m4[14])
-            + 2.0 * u[0] * u[2] * (m4[4] + m4[7] + m4[13])
-            + 2.0 * u[1] * u[2] * (m4[6] + m4[8] + m4[12]);
-        let (x2, y2, z2) = (u[0] * u[0], u[1] * u[1], u[2] * u[2]);
-        let u4 = x2 * x2 * m4[0]
-            + y2 * y2 * m4[1]
-            + z2 * z2 * m4[2]
-            + 4.0
-                * (x2 * u[0] * u[1] * m4[3]
-                    + x2 * u[0] * u[2] * m4[4]
-                    + y2 * u[1] * u[0] * m4[5]
-                    + y2 * u[1] * u[2] * m4[6]
-                    + z2 * u[2] * u[0] * m4[7]
-                    + z2 * u[2] * u[1] * m4[8])
-            + 6.0 * (x2 * y2 * m4[9] + x2 * z2 * m4[10] + y2 * z2 * m4[11])
-            + 12.0 * (x2 * u[1] * u[2] * m4[12] + y2 * u[0] * u[2] * m4[13] + z2 * u[0] * u[1] * m4[14]);
+        let (q4, q2u2, u4) = quartic_terms(&m4, u);
         let rho4 = q4 - 2.0 * q2u2 + u4;
-        let radial = if rho2 > 0.0 { ((rho4 - rho2 * rho2 / l) / (4.0 * rho2 / l)).max(0.0) } else { 0.0 };
+        let radial =
+            if rho2 > 0.0 { ((rho4 - rho2 * rho2 * inv) / (4.0 * rho2 * inv)).max(0.0) } else { 0.0 };
         // C(t,θ), C(t²/2,θ), C(θ,θ) with θ = κ Φ·u
-        let c1p = sub(stphi, scale(sphi, t1 / l));
-        let c2p = scale(sub(st2phi, scale(sphi, t2 / l)), 0.5);
+        let c1p = sub(stphi, scale(sphi, t1 * inv));
+        let c2p = scale(sub(st2phi, scale(sphi, t2 * inv)), 0.5);
         let mut cpp = pp;
         let o = sym_outer(sphi, sphi);
         for k in 0..6 {
-            cpp[k] -= o[k] / l;
+            cpp[k] -= o[k] * inv;
         }
         let x = [c11, c12, c22, kappa * dot(c1p, u), kappa * dot(c2p, u)];
         let ctt = kappa * kappa * quad(&cpp, u);
-        let means = [t1 / l, t2 / (2.0 * l), kappa * dot(sphi, u) / l];
-        Some(FastMarker { lmin: lmin + radial, r2: rho2 / l, x, ctt, means, u })
+        let means = [t1 * inv, t2 * inv * 0.5, kappa * dot(sphi, u) * inv];
+        Some(FastMarker { lmin: lmin + radial, r2: angle_weight(rho2, q2, inv), x, ctt, means, u })
+    }
+
+    /// The lower bound of [`Cost::lower_bound`] for marker `i` on `[a, b)`: `λ_min(S + c·M)`, less a
+    /// margin for rounding. `S` is the samples' scatter (its `λ_min` is the out-of-plane error), `M` the
+    /// residual matrix of a quadratic-in-time fit of the cumulative rotation `Φ` (for any unit `u`,
+    /// `uᵀMu` is the marker's own least-squares angle residual of `Φ·u`, which the shared fit can only
+    /// exceed) and `c` the least `|q|²` (the angle weight `r̄²κ² = (Σ|q|²)²/(LΣρ²)` is at least the mean
+    /// `|q|²`). At the plane's `u`, `uᵀSu = λ_min(S) <= Λ`, the whole take's out-of-plane error, so for
+    /// any `β >= 1`, `e_i >= uᵀSu + c·uᵀMu >= λ_min(βS + cM) - (β - 1)Λ`; a large `β` keeps the radial
+    /// spread of an arc (which the circle explains) out of the bound, and is what makes it bite on
+    /// hinge-like joints. Adding samples only adds positive semi-definite terms to `S` and to `M` (a
+    /// least-squares residual never falls when the data grow), so for each `β` the bound never
+    /// decreases as the segment grows, and neither does the best over the `β` tried.
+    fn marker_lower_bound(&self, a: usize, b: usize, i: usize) -> Option<f64> {
+        let (lo, hi) = (&self.acc[a * self.m + i], &self.acc[b * self.m + i]);
+        let cnt = hi.t[0] - lo.t[0];
+        if cnt <= 0 {
+            return None;
+        }
+        let (c11, c12, c22, t1, t2, inv) = self.time_moments(a, b, i);
+        let af = a as f64;
+        let mut q = [0.0; 3];
+        let mut sphi = [0.0; 3];
+        let mut stphi = [0.0; 3];
+        let mut st2phi = [0.0; 3];
+        for k in 0..3 {
+            q[k] = hi.q[k] - lo.q[k];
+            sphi[k] = hi.phi[k] - lo.phi[k];
+            let snphi = hi.nphi[k] - lo.nphi[k];
+            stphi[k] = snphi - af * sphi[k];
+            st2phi[k] = (hi.n2phi[k] - lo.n2phi[k]) - 2.0 * af * snphi + af * af * sphi[k];
+        }
+        let c = scale(q, inv);
+        let c1p = sub(stphi, scale(sphi, t1 * inv));
+        let c2p = scale(sub(st2phi, scale(sphi, t2 * inv)), 0.5);
+        let so = sym_outer(c, q);
+        let po = sym_outer(sphi, sphi);
+        let mut mm = [0.0; 6];
+        for k in 0..6 {
+            mm[k] = (hi.pp[k] - lo.pp[k]) - po[k] * inv;
+        }
+        let det = c11 * c22 - c12 * c12;
+        if det > 1e-10 * c11 * c22 && det > 0.0 {
+            let (o11, o22) = (sym_outer(c1p, c1p), sym_outer(c2p, c2p));
+            let o12 = sym_outer(c1p, c2p);
+            let o21 = sym_outer(c2p, c1p);
+            for k in 0..6 {
+                mm[k] -= (c22 * o11[k] - c12 * (o12[k] + o21[k]) + c11 * o22[k]) / det;
+            }
+        } else if c11 > 0.0 {
+            let o11 = sym_outer(c1p, c1p);
+            for k in 0..6 {
+                mm[k] -= o11[k] / c11;
+            }
+        }
+        let cw = self.qmin2[i];
+        let mut sc = [0.0; 6];
+        for k in 0..6 {
+            sc[k] = (hi.qq[k] - lo.qq[k]) - so[k];
+        }
+        // Rounding: the prefix sums are differenced, so their own size (not the segment's) sets the noise.
+        let (qsize, psize) = (hi.qq[0] + hi.qq[1] + hi.qq[2], cw * (hi.pp[0] + hi.pp[1] + hi.pp[2]));
+        let mut best = 0.0f64;
+        for beta in BETAS {
+            let mut s = [0.0; 6];
+            for k in 0..6 {
+                s[k] = beta * sc[k] + cw * mm[k];
+            }
+            let g = smallest_eigenvalue_closed_form(&s);
+            let g = g * (1.0 - 1e-7) - 1e-9 * (beta * qsize + psize) - (beta - 1.0) * self.plane_max[i];
+            best = best.max(g);
+        }
+        Some(best)
+    }
+
+    /// `(C11, C12, C22, Σt, Σt², 1/L)` of marker `i`'s valid frames in `[a, b)` (`t = n - a`).
+    fn time_moments(&self, a: usize, b: usize, i: usize) -> (f64, f64, f64, f64, f64, f64) {
+        let (lo, hi) = (&self.acc[a * self.m + i], &self.acc[b * self.m + i]);
+        let cnt = hi.t[0] - lo.t[0];
+        if cnt as usize == b - a {
+            let j = self.n - (b - a);
+            let t = |k: usize| self.times[k * self.w + j];
+            return (t(0), t(1), t(2), t(3), t(4), t(5));
+        }
+        let mut raw = [0i128; 5];
+        for k in 0..5 {
+            raw[k] = hi.t[k] - lo.t[k];
+        }
+        let na = -(a as i128);
+        let binom: [[i128; 5]; 5] =
+            [[1, 0, 0, 0, 0], [1, 1, 0, 0, 0], [1, 2, 1, 0, 0], [1, 3, 3, 1, 0], [1, 4, 6, 4, 1]];
+        let mut ts = [0i128; 5];
+        for k in 0..5 {
+            let mut pw = 1i128;
+            for j in (0..=k).rev() {
+                ts[k] += binom[k][j] * pw * raw[j];
+                pw *= na;
+            }
+        }
+        let inv = 1.0 / cnt as f64;
+        (
+            (cnt * ts[2] - ts[1] * ts[1]) as f64 * inv,
+            (cnt * ts[3] - ts[1] * ts[2]) as f64 * inv * 0.5,
+            (cnt * ts[4] - ts[2] * ts[2]) as f64 * inv * 0.25,
+            ts[1] as f64,
+            ts[2] as f64,
+            inv,
+        )
     }
 
     fn markers(&self, a: usize, b: usize) -> (Vec<FastMarker>, (f64, f64)) {
@@ -696,6 +901,29 @@ impl Cost for Newton {
             m = m.max(e.sqrt());
         });
         (s, m)
+    }
+
+    fn column(&self, b: usize, lo: usize, out: &mut [f64]) {
+        self.column_impl(b, lo, out, None);
+    }
+
+    fn is_zero(&self) -> bool {
+        self.m == 0
+    }
+
+    fn lower_bound(&self, a: usize, b: usize) -> Option<(f64, f64)> {
+        let (mut s, mut l) = (0.0f64, 0.0f64);
+        for i in 0..self.m {
+            if let Some(g) = self.marker_lower_bound(a, b, i) {
+                s += g;
+                l = l.max(g.sqrt());
+            }
+        }
+        Some((s, l))
+    }
+
+    fn column_both(&self, b: usize, lo: usize, sum: &mut [f64], linf: &mut [f64]) {
+        self.column_impl(b, lo, sum, Some(linf));
     }
 
     fn params(&self, a: usize, b: usize) -> Vec<f64> {

@@ -15,6 +15,14 @@
 //! - [`penalised`]: least `total error + pen·K`, exact; PELT pruning where the cost declares that splitting
 //!   never hurts (l2, poly), with pruning delayed by `min_len` frames so that it stays exact.
 //!
+//! Pruning, for models with a [`Cost::lower_bound`] (a bound that never decreases as a segment grows):
+//! the L∞ solver skips every edge whose bound already exceeds D; the penalised DP every edge whose bound
+//! exceeds the value of the shortest candidate; the K-link solver, on a long take, first solves with
+//! segments of at most twice the mean length (an upper bound U on OPT(K)) and then skips every edge
+//! whose bound exceeds U. No edge of a path costing at most U costs more than U, so all three give
+//! exactly the unpruned answer, boundary for boundary (`tests::pruned_solvers_give_the_unpruned_answers`).
+//! A cost that is zero everywhere ([`Cost::is_zero`]) gets its K-link table filled without a scan.
+//!
 //! Ties are broken toward the earliest boundary, as ruptures does. What it does not do: no model, no I/O.
 
 use super::cost::{Constraints, Cost};
@@ -136,6 +144,46 @@ pub const MAX_TABLE: usize = 1 << 28;
 
 /// Fills the K-link table for k = 1..=kmax. Exact; O(kmax·N·L) min-plus steps and N·L cost evaluations.
 pub fn k_link_table<C: Cost + ?Sized>(cost: &C, kmax: usize, cons: Constraints) -> Result<KLinkTable> {
+    k_link_table_within(cost, kmax, cons, None)
+}
+
+/// The first start boundary, for each end boundary `b`, whose edge may cost at most a threshold `t`, by
+/// the model's [`Cost::lower_bound`]: the bound never decreases as a segment grows, so an edge `[a, b)`
+/// found above `t` stays above it for every `b' >= b` and every start before `a`. The frontier only moves
+/// forward: O(N) bound evaluations in all.
+struct Frontier {
+    p: usize,
+    t: f64,
+    linf: bool,
+}
+
+impl Frontier {
+    fn new(t: f64, linf: bool) -> Frontier {
+        Frontier { p: 0, t, linf }
+    }
+
+    /// The first `a` in `lo..=hi` whose edge to `b` is not provably above the threshold (`hi + 1` if none).
+    fn first<C: Cost + ?Sized>(&mut self, cost: &C, b: usize, lo: usize, hi: usize) -> usize {
+        self.p = self.p.max(lo);
+        while self.p <= hi {
+            match cost.lower_bound(self.p, b) {
+                Some((g, gl)) if (if self.linf { gl } else { g }) > self.t => self.p += 1,
+                _ => break,
+            }
+        }
+        self.p
+    }
+}
+
+/// The K-link table, skipping every edge whose cost provably exceeds `within` (when given): exact for
+/// every OPT(k) that is at most `within`, since no edge of such a path costs more than the whole path
+/// (costs are never negative); OPT(k) above it may come out larger, or infinite.
+fn k_link_table_within<C: Cost + ?Sized>(
+    cost: &C,
+    kmax: usize,
+    cons: Constraints,
+    within: Option<f64>,
+) -> Result<KLinkTable> {
     let n = check_len(cost)?;
     let kmax = kmax.min(n);
     let cells = (kmax + 1).checked_mul(n + 1).filter(|&c| c <= MAX_TABLE).ok_or_else(|| {
@@ -149,19 +197,37 @@ pub fn k_link_table<C: Cost + ?Sized>(cost: &C, kmax: usize, cons: Constraints) 
     let mut opt = vec![f64::INFINITY; cells];
     let mut arg = vec![0u32; cells];
     opt[0] = 0.0;
+    if cost.is_zero() {
+        // Every feasible (k, b) costs 0 and the scan would take its first feasible start: the
+        // (k-1)-table is finite exactly on (k-1)·minl ..= (k-1)·maxl.
+        for k in 1..=kmax {
+            for b in minl..=n {
+                let a0 = b.saturating_sub(maxl).max((k - 1) * minl);
+                let a1 = (b - minl).min((k - 1).saturating_mul(maxl));
+                if a0 <= a1 {
+                    opt[k * w + b] = 0.0;
+                    arg[k * w + b] = a0 as u32;
+                }
+            }
+        }
+        return Ok(KLinkTable { n, kmax, opt, arg });
+    }
     let mut col = vec![0.0f64; w];
+    let mut frontier = within.map(|t| Frontier::new(t, false));
     for b in minl..=n {
         let lo = b.saturating_sub(maxl);
         let hi = b - minl;
+        let lo = match frontier.as_mut() {
+            Some(f) => f.first(cost, b, lo, hi),
+            None => lo,
+        };
         // Only a boundary some (k-1)-path reaches is worth a cost evaluation.
         let reach = kmax.saturating_sub(1).saturating_mul(maxl);
         let hi_c = hi.min(reach);
         if lo > hi_c {
             continue;
         }
-        for a in lo..=hi_c {
-            col[a] = cost.error(a, b);
-        }
+        cost.column(b, lo, &mut col[lo..=hi_c]);
         let k_hi = (b / minl).min(kmax);
         let k_lo = b.div_ceil(maxl).max(1);
         for k in k_lo..=k_hi {
@@ -193,16 +259,34 @@ fn infeasible_k(k: usize, n: usize, cons: Constraints) -> Error {
 }
 
 /// Exactly `k` segments with the least total error (K-link shortest path). Returns the solution and the
-/// whole table OPT(1..=k).
+/// table OPT(1..=k); with pruning, an OPT(j) above OPT(k)'s upper bound may come out larger (or
+/// infinite), every other entry is exact.
 pub fn segments_k<C: Cost + ?Sized>(cost: &C, k: usize, cons: Constraints) -> Result<(Solution, Vec<f64>)> {
     let n = check_len(cost)?;
     if k == 0 || k > n {
         return Err(infeasible_k(k, n, cons));
     }
-    let table = k_link_table(cost, k, cons)?;
+    let table = k_link_table_within(cost, k, cons, upper_bound_k(cost, k, cons)?)?;
     let bounds = table.path(k).ok_or_else(|| infeasible_k(k, n, cons))?;
     let total_error = total(cost, &bounds);
     Ok((Solution { bounds, total_error, method: "k-link".into() }, table.opts()))
+}
+
+/// For a model with a [`Cost::lower_bound`] on a long take: OPT(k) with segments of at most about twice
+/// the mean length, which no K-segmentation without that limit can exceed. The full K-link pass then
+/// skips every edge that costs more than this on its own. `None` when there is nothing to gain.
+fn upper_bound_k<C: Cost + ?Sized>(cost: &C, k: usize, cons: Constraints) -> Result<Option<f64>> {
+    let n = cost.len();
+    if n < 2 || cost.lower_bound(0, 1).is_none() {
+        return Ok(None);
+    }
+    let short = (2 * n.div_ceil(k)).max(2 * cons.min()).max(16);
+    if short >= cons.max(n) {
+        return Ok(None);
+    }
+    let table = k_link_table(cost, k, Constraints::new(cons.min(), Some(short)))?;
+    let ub = table.opt(k);
+    Ok(ub.is_finite().then_some(ub))
 }
 
 /// Least `total error + pen·K`, exact. Uses PELT where the cost allows it, the full DP otherwise.
@@ -240,14 +324,19 @@ pub fn penalised_dp<C: Cost + ?Sized>(cost: &C, pen: f64, cons: Constraints) -> 
     let mut arg = vec![0usize; n + 1];
     f[0] = 0.0;
     let mut col = vec![0.0f64; n + 1];
+    let bounded = cost.lower_bound(0, 1).is_some();
     for b in minl..=n {
         let (lo, hi) = (b.saturating_sub(maxl), b - minl);
         if lo > hi {
             continue;
         }
-        for a in lo..=hi {
-            col[a] = cost.error(a, b);
-        }
+        let lo = if bounded && f[hi].is_finite() {
+            // No edge costing more than the shortest candidate's whole value can win (f >= 0).
+            first_within(cost, b, lo, hi, f[hi] + cost.error(hi, b))
+        } else {
+            lo
+        };
+        cost.column(b, lo, &mut col[lo..=hi]);
         let (v, i) = argmin_sum(&f[lo..=hi], &col[lo..=hi]);
         if v.is_finite() {
             f[b] = v + pen;
@@ -259,6 +348,22 @@ pub fn penalised_dp<C: Cost + ?Sized>(cost: &C, pen: f64, cons: Constraints) -> 
     }
     let bounds = back_track(n, &arg);
     Ok(Solution { total_error: total(cost, &bounds), bounds, method: "dp".into() })
+}
+
+/// The first `a` in `lo..=hi` whose edge to `b` is not provably above `t`, by bisection on the model's
+/// [`Cost::lower_bound`] (which never decreases as `a` moves left); `hi` itself is never skipped.
+fn first_within<C: Cost + ?Sized>(cost: &C, b: usize, lo: usize, hi: usize, t: f64) -> usize {
+    let above = |a: usize| cost.lower_bound(a, b).is_some_and(|(g, _)| g > t);
+    if !above(lo) {
+        return lo;
+    }
+    // above(l) holds, above(h) may not: find the first a that is not above.
+    let (mut l, mut h) = (lo, hi);
+    while l + 1 < h {
+        let mid = l + (h - l) / 2;
+        if above(mid) { l = mid } else { h = mid }
+    }
+    h
 }
 
 /// Least `total error + pen·K` with PELT pruning (Killick et al. 2012). Exact for costs with
@@ -372,6 +477,12 @@ impl<C: Cost + ?Sized> Cost for Cached<'_, C> {
     }
     fn hereditary(&self) -> bool {
         self.inner.hereditary()
+    }
+    fn is_zero(&self) -> bool {
+        self.inner.is_zero()
+    }
+    fn lower_bound(&self, a: usize, b: usize) -> Option<(f64, f64)> {
+        self.inner.lower_bound(a, b)
     }
     fn split_never_hurts(&self) -> bool {
         self.inner.split_never_hurts()
@@ -487,12 +598,20 @@ pub fn linf_dp<C: Cost + ?Sized>(cost: &C, bound: f64, cons: Constraints) -> Res
     let mut arg = vec![0usize; n + 1];
     kk[0] = 0;
     f[0] = 0.0;
+    let mut frontier = Frontier::new(bound, true);
+    let (mut col, mut colinf) = (vec![0.0f64; n + 1], vec![0.0f64; n + 1]);
     for b in minl..=n {
-        for a in b.saturating_sub(maxl)..=b - minl {
+        let hi = b - minl;
+        let lo = frontier.first(cost, b, b.saturating_sub(maxl), hi);
+        if lo > hi {
+            continue;
+        }
+        cost.column_both(b, lo, &mut col[lo..=hi], &mut colinf[lo..=hi]);
+        for a in lo..=hi {
             if kk[a] == usize::MAX || kk[a] + 1 > kk[b] {
                 continue;
             }
-            let (e, linf) = cost.error_both(a, b);
+            let (e, linf) = (col[a], colinf[a]);
             if linf > bound {
                 continue;
             }

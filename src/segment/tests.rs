@@ -537,3 +537,156 @@ mod props {
         }
     }
 }
+
+#[test]
+fn newton_columns_equal_edge_by_edge() {
+    // The lane batches must give exactly the scalar path's numbers, gaps, noise and static markers
+    // included, for every column length (whole batches and tails).
+    let mut rng = Rng::new(4242);
+    let mut bodies = vec![smooth_body(&mut rng, 70, 3), random_body(&mut rng, 60, 2, 0.01, 0.15)];
+    bodies.push(random_body(&mut rng, 50, 1, 0.0, 0.0));
+    let still = BodyTrajectories::from_positions(40, 2, vec![[0.1, -0.3, 0.05]; 80]);
+    bodies.push(still);
+    let mut checked = 0;
+    for t in &bodies {
+        let cost = Newton::new(t);
+        let n = cost.len();
+        for b in 1..=n {
+            for lo in [0, b / 3, b.saturating_sub(9), b - 1] {
+                let k = b - lo;
+                let (mut s, mut l, mut s2) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+                cost.column_both(b, lo, &mut s, &mut l);
+                cost.column(b, lo, &mut s2);
+                for j in 0..k {
+                    let (e, linf) = cost.error_both(lo + j, b);
+                    assert_eq!(s[j].to_bits(), e.to_bits(), "sum, edge [{}, {b})", lo + j);
+                    assert_eq!(s2[j].to_bits(), e.to_bits(), "column, edge [{}, {b})", lo + j);
+                    assert_eq!(l[j].to_bits(), linf.to_bits(), "linf, edge [{}, {b})", lo + j);
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 10_000, "{checked}");
+}
+
+#[test]
+fn newton_lower_bound_holds_on_every_enclosing_segment() {
+    // What the pruned solvers rely on: for [a, b) ⊆ [a2, b2), bound(a, b) <= error(a2, b2), for the sum
+    // and for the L∞ form; on noisy, gappy, smooth and spinning bodies.
+    let mut rng = Rng::new(99);
+    let mut bodies = vec![
+        smooth_body(&mut rng, 36, 2),
+        random_body(&mut rng, 32, 3, 0.02, 0.2),
+        random_body(&mut rng, 30, 1, 0.0, 0.0),
+    ];
+    // A body spinning many turns (large cumulative rotation) with 0.1 mm noise.
+    let spin: Vec<[f64; 3]> = (0..40)
+        .flat_map(|f| {
+            let th = 0.7 * f as f64 + 0.002 * (f * f) as f64;
+            [[0.3 * th.cos(), 0.05 + 1e-4 * rng.normal(), 0.3 * th.sin()]]
+        })
+        .collect();
+    bodies.push(BodyTrajectories::from_positions(40, 1, spin));
+    let (mut checked, mut useful) = (0usize, 0usize);
+    for t in &bodies {
+        let cost = Newton::new(t);
+        let n = cost.len();
+        for a in 0..n {
+            for b in a + 1..=n {
+                let (g, gl) = cost.lower_bound(a, b).unwrap();
+                assert!(g >= 0.0 && gl >= 0.0);
+                if g > 0.05 * cost.error(a, b) {
+                    useful += 1;
+                }
+                for a2 in (0..=a).step_by(3) {
+                    for b2 in (b..=n).step_by(3) {
+                        let (e, el) = cost.error_both(a2, b2);
+                        assert!(g <= e, "[{a},{b}) bound {g} > error {e} of [{a2},{b2})");
+                        assert!(gl <= el, "[{a},{b}) linf bound {gl} > {el} of [{a2},{b2})");
+                        checked += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 30_000, "{checked}");
+    eprintln!("lower bound: {checked} nested pairs, a real fraction of the error on {useful} edges");
+    // Not vacuous: on a good share of the edges the bound is a real fraction of the error.
+    assert!(useful > 500, "{useful}");
+}
+
+/// A cost with its lower bound and zero flag hidden: the solvers' unpruned reference.
+struct Unpruned<'a, C: Cost>(&'a C);
+
+impl<C: Cost> Cost for Unpruned<'_, C> {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn error(&self, a: usize, b: usize) -> f64 {
+        self.0.error(a, b)
+    }
+    fn error_linf(&self, a: usize, b: usize) -> f64 {
+        self.0.error_linf(a, b)
+    }
+    fn error_both(&self, a: usize, b: usize) -> (f64, f64) {
+        self.0.error_both(a, b)
+    }
+    fn params(&self, a: usize, b: usize) -> Vec<f64> {
+        self.0.params(a, b)
+    }
+    fn name(&self) -> String {
+        self.0.name()
+    }
+}
+
+#[test]
+fn pruned_solvers_give_the_unpruned_answers() {
+    // The lower-bound pruning (K-link behind an upper bound, L∞ frontier, penalised bisection) and the
+    // zero-cost shortcut must not change a single boundary.
+    let mut rng = Rng::new(2026);
+    let mut bodies = vec![
+        smooth_body(&mut rng, 260, 2),
+        smooth_body(&mut rng, 300, 1),
+        random_body(&mut rng, 200, 2, 0.004, 0.05),
+        BodyTrajectories::from_positions(120, 1, vec![[0.0, 0.2, 0.0]; 120]),
+    ];
+    bodies.push(random_body(&mut rng, 180, 3, 0.0, 0.0));
+    let mut pruned_somewhere = false;
+    for (bi, t) in bodies.iter().enumerate() {
+        let cost = Newton::new(t);
+        let plain = Unpruned(&cost);
+        let n = cost.len();
+        for cons in [Constraints::default(), Constraints::new(3, None), Constraints::new(2, Some(90))] {
+            for k in [2, 7, 15] {
+                match (solve::segments_k(&cost, k, cons), solve::segments_k(&plain, k, cons)) {
+                    (Ok((a, _)), Ok((b, _))) => {
+                        assert_eq!(a.bounds, b.bounds, "body {bi} {cons:?} K={k}");
+                        assert_eq!(a.total_error.to_bits(), b.total_error.to_bits());
+                    }
+                    (Err(_), Err(_)) => assert!(k * cons.max(n) < n),
+                    (a, b) => panic!("body {bi} K={k}: {a:?} vs {b:?}"),
+                }
+            }
+            let whole = cost.error(0, n).max(1e-12);
+            for frac in [1e-4, 1e-2, 0.2] {
+                let pen = frac * whole;
+                let (a, b) =
+                    (solve::penalised_dp(&cost, pen, cons).unwrap(), solve::penalised_dp(&plain, pen, cons).unwrap());
+                assert_eq!(a.bounds, b.bounds, "body {bi} {cons:?} pen={pen}");
+                let d = (frac * whole / 20.0).sqrt();
+                let (a, b) = (solve::linf_dp(&cost, d, cons), solve::linf_dp(&plain, d, cons));
+                match (a, b) {
+                    (Ok(a), Ok(b)) => assert_eq!(a.bounds, b.bounds, "body {bi} {cons:?} linf {d}"),
+                    (Err(_), Err(_)) => {}
+                    (a, b) => panic!("body {bi} linf {d}: {a:?} vs {b:?}"),
+                }
+            }
+        }
+        // The bound does prune on these bodies (it is not vacuous): some long edge is provably useless.
+        if let Some((g, _)) = cost.lower_bound(0, n) {
+            pruned_somewhere |= g > 1e-3 * cost.error(0, n) && g > 0.0;
+        }
+    }
+    assert!(pruned_somewhere);
+}
