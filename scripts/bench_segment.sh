@@ -7,6 +7,10 @@
 #  (c) our PELT time growth, N = 10^3 .. 10^6.
 #  (d) newton model, every body of a synthetic take of real-take size (2752 frames x 25 bodies x 2
 #      markers, like a 31-joint BVH; 3990 frames x 15 bodies x 3 markers, like a 44-marker C3D).
+#  (e) newton model, every body of the two real takes of issue #3 (cmu_01_01_mb.bvh, hdm05 C3D), full
+#      DAG (no --max-len), at K = 25 and at the bound --max-error-linf 0.02: wall and CPU seconds of the
+#      whole command (read + bodies + rayon over bodies), median of 3; then the direct fit against the fast
+#      one on three bodies at --max-len 240 (the direct fit is O(length) per edge), time and total error.
 # Each ratio line checks that both found the same breakpoints. Exits non-zero if they differ.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,8 +18,8 @@ full=0 only=""
 for a in "$@"; do
   case "$a" in
     --full) full=1 ;;
-    --only=*) only=${a#--only=} ;;  # e.g. --only=pelt:100000 runs that one ruptures comparison alone
-    *) echo "usage: $0 [--full] [--only=dynp|pelt:N]" >&2; exit 2 ;;
+    --only=*) only=${a#--only=} ;;  # --only=pelt:100000: that ruptures comparison alone; --only=takes: (e)
+    *) echo "usage: $0 [--full] [--only=dynp:N|pelt:N|takes]" >&2; exit 2 ;;
   esac
 done
 PY=.venv/bin/python
@@ -59,7 +63,39 @@ sys.exit(0 if same else 1)
 PY
 }
 
+takes() {
+  cargo build --release --quiet --bin mocapseg
+  MS=target/release/mocapseg
+  DATA=../shared/data
+  median3() { # command... -> "wall user" medians of 3 runs
+    for _ in 1 2 3; do /usr/bin/time -f "%e %U" "$@" 2>&1 >/dev/null | tail -1; done |
+      sort -n | sed -n 2p
+  }
+  if [ -f "$DATA/bvh/cmu_01_01_mb.bvh" ]; then
+    echo "newton, every body of the real takes, full DAG (no --max-len), $(nproc) cores:"
+    for f in "$DATA/bvh/cmu_01_01_mb.bvh" "$DATA/c3d/hdm05_HDM_mm_01-02_03_120.c3d"; do
+      for s in "--segments 25" "--max-error-linf 0.02"; do
+        read -r wall user < <(median3 "$MS" segment "$f" --model newton $s)
+        printf '  %-36s %-22s %6.2f s wall %6.2f s CPU\n' "$(basename "$f")" "$s" "$wall" "$user"
+      done
+    done
+    echo "direct vs fast newton, K = 25, --max-len 240, three bodies of cmu_01_01_mb:"
+    for m in newton newton-direct; do
+      out=$("$MS" segment "$DATA/bvh/cmu_01_01_mb.bvh" --model $m --segments 25 --max-len 240 \
+        --body LeftLeg --body LeftArm --body Spine --json)
+      echo "$out" | "$PY" -c 'import json, sys; d = json.load(sys.stdin); print("  %-14s " % sys.argv[1] + ", ".join("%s %.4e m2" % (b["name"], b["total_error"]) for b in d["bodies"]))' $m
+      read -r wall user < <(median3 "$MS" segment "$DATA/bvh/cmu_01_01_mb.bvh" --model $m --segments 25 \
+        --max-len 240 --body LeftLeg --body LeftArm --body Spine)
+      printf '  %-14s %6.2f s wall %6.2f s CPU\n' "$m" "$wall" "$user"
+    done
+  fi
+}
+
 status=0
+if [ "$only" = takes ]; then
+  takes
+  exit 0
+fi
 if [ -n "$only" ]; then
   run_pair "${only%%:*}" "${only##*:}" || status=1
   exit $status
@@ -77,4 +113,6 @@ if [ $full = 1 ]; then
   echo "newton, all bodies, no max_len (full DAG):"
   REPEAT=1 "$BIN" bodies 2752 25 2 0
 fi
+
+takes
 exit $status
