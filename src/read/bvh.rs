@@ -219,7 +219,9 @@ fn is_inline_ws(c: u8) -> bool {
 
 #[inline]
 fn is_delim(c: u8) -> bool {
-    c == b' ' || c == b'\t' || c == b'\n' || c == b'\r' || c == 0x0b || c == 0x0c
+    // One bit test instead of six comparisons: the set is space and 0x09 to 0x0d.
+    const SET: u64 = 1 << b' ' | 1 << b'\t' | 1 << b'\n' | 1 << 0x0b | 1 << 0x0c | 1 << b'\r';
+    c < 64 && (SET >> c) & 1 == 1
 }
 
 fn show(tok: &[u8]) -> String {
@@ -1052,27 +1054,25 @@ fn parse_f64(b: &[u8], start: usize) -> (Option<f64>, usize) {
 #[inline(always)]
 fn parse_ratio(b: &[u8], start: usize) -> (Option<(f64, f64)>, usize) {
     let s = b.get(start..).unwrap_or(&[]);
-    let mut i = 0;
-    let neg = match s.first() {
-        Some(b'-') => {
-            i = 1;
-            true
-        }
-        Some(b'+') => {
-            i = 1;
-            false
-        }
-        _ => false,
-    };
+    // Branch-free sign: in motion rows it is a coin toss, which a branch would mispredict half the time.
+    let first = s.first().copied().unwrap_or(0);
+    let neg = first == b'-';
+    let mut i = (neg || first == b'+') as usize;
     let mut mant: u64 = 0;
     let mut ndigits = digit_run(s, &mut i, &mut mant);
-    let mut exp: i64 = 0;
+    let mut frac = 0;
     if s.get(i) == Some(&b'.') {
         i += 1;
-        let frac = digit_run(s, &mut i, &mut mant);
-        exp = -(frac as i64);
+        frac = digit_run(s, &mut i, &mut mant);
         ndigits += frac;
     }
+    // The common case, decided first: no exponent, a delimiter (or the end) next, an exact mantissa.
+    // It is the general path's Clinger case below with an exponent of `-frac`.
+    if s.get(i).is_none_or(|&c| is_delim(c)) && (1..=19).contains(&ndigits) && mant <= (1u64 << 53) {
+        let m = f64::from_bits((mant as i64 as f64).to_bits() | (neg as u64) << 63);
+        return (Some((m, POW10[frac])), start + i);
+    }
+    let mut exp = -(frac as i64);
     let mut ok = ndigits > 0;
     if ok && matches!(s.get(i), Some(b'e') | Some(b'E')) {
         i += 1;
@@ -1110,7 +1110,7 @@ fn parse_ratio(b: &[u8], start: usize) -> (Option<(f64, f64)>, usize) {
         return (None, start + i);
     }
     if ndigits <= 19 && mant <= (1u64 << 53) && (-22..=22).contains(&exp) {
-        let m = if neg { -(mant as f64) } else { mant as f64 };
+        let m = if neg { -(mant as i64 as f64) } else { mant as i64 as f64 };
         let r = if exp < 0 { (m, POW10[(-exp) as usize]) } else { (m * POW10[exp as usize], 1.0) };
         return (Some(r), start + i);
     }
