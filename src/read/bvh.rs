@@ -188,8 +188,8 @@ struct Header {
 
 /// How a motion row becomes joint samples.
 struct Conv {
-    /// Per joint: its offset in metres and where each of its channels' values goes.
-    plan: Vec<(Vector3<f64>, Vec<Slot>)>,
+    /// Per joint, in joint order.
+    plan: Vec<JointPlan>,
     /// The rotation channels' places in a row.
     rot_at: Vec<usize>,
     channels: usize,
@@ -197,11 +197,17 @@ struct Conv {
     joints: usize,
 }
 
-/// Where a channel's value goes, for one joint.
-#[derive(Clone, Copy)]
-enum Slot {
-    Position(usize),
-    Rotation(usize),
+/// How one joint's sample is made from a motion row, decided once per file rather than per channel per
+/// frame.
+struct JointPlan {
+    /// Rest offset in metres.
+    offset: Vector3<f64>,
+    /// Per position channel: its place in the row and the axis (0 = x) it replaces.
+    positions: Vec<(usize, usize)>,
+    /// The rotation channels' axes (0 = X) in file order. Their angles are consecutive in the row's
+    /// angle list, from `first_angle`.
+    axes: Vec<usize>,
+    first_angle: usize,
 }
 
 struct Parser<'a> {
@@ -751,29 +757,33 @@ impl<'a> Parser<'a> {
         let nj = h.joints.len();
         let frames = header.frames;
         // Per joint: scaled offset, and where each of its channels' values goes.
-        let mut plan: Vec<(Vector3<f64>, Vec<Slot>)> = Vec::with_capacity(nj);
-        for j in &h.joints {
-            let slots = j
-                .channels
-                .iter()
-                .map(|c| match c {
-                    Channel::Xposition => Slot::Position(0),
-                    Channel::Yposition => Slot::Position(1),
-                    Channel::Zposition => Slot::Position(2),
-                    Channel::Xrotation => Slot::Rotation(0),
-                    Channel::Yrotation => Slot::Rotation(1),
-                    Channel::Zrotation => Slot::Rotation(2),
-                })
-                .collect();
-            plan.push((j.offset * mpu, slots));
-        }
+        let mut plan: Vec<JointPlan> = Vec::with_capacity(nj);
         // The rotation channels' places in a row, in row order.
-        let rot_at: Vec<usize> = plan
-            .iter()
-            .flat_map(|(_, slots)| slots.iter())
-            .enumerate()
-            .filter_map(|(k, s)| matches!(s, Slot::Rotation(_)).then_some(k))
-            .collect();
+        let mut rot_at: Vec<usize> = Vec::new();
+        let mut k = 0;
+        for j in &h.joints {
+            let mut p = JointPlan {
+                offset: j.offset * mpu,
+                positions: Vec::new(),
+                axes: Vec::new(),
+                first_angle: rot_at.len(),
+            };
+            for c in &j.channels {
+                match c {
+                    Channel::Xposition => p.positions.push((k, 0)),
+                    Channel::Yposition => p.positions.push((k, 1)),
+                    Channel::Zposition => p.positions.push((k, 2)),
+                    Channel::Xrotation => p.axes.push(0),
+                    Channel::Yrotation => p.axes.push(1),
+                    Channel::Zrotation => p.axes.push(2),
+                }
+                if matches!(c, Channel::Xrotation | Channel::Yrotation | Channel::Zrotation) {
+                    rot_at.push(k);
+                }
+                k += 1;
+            }
+            plan.push(p);
+        }
         let conv = Conv { plan, rot_at, channels: h.channels, mpu, joints: nj };
         let (translations, rotations) = self.rows(&conv, frames)?;
         let mut joints = Vec::with_capacity(nj);
@@ -812,29 +822,42 @@ impl<'a> Parser<'a> {
             for ((a, s), c) in angles.iter().zip(sines.iter_mut()).zip(cosines.iter_mut()) {
                 (*s, *c) = sin_cos_kernel(*a);
             }
-            let mut k = 0;
-            let mut r = 0;
-            for (offset, slots) in &conv.plan {
-                let mut t = *offset;
-                // w, x, y, z
-                let mut q = [1.0f64, 0.0, 0.0, 0.0];
-                for s in slots {
-                    match *s {
-                        Slot::Position(a) => t[a] = row.get(k).copied().unwrap_or(0.0) * conv.mpu,
-                        Slot::Rotation(a) => {
-                            let (sn, cs) = (
-                                sines.get(r).copied().unwrap_or(0.0),
-                                cosines.get(r).copied().unwrap_or(1.0),
-                            );
+            for p in &conv.plan {
+                let mut t = p.offset;
+                for &(k, a) in &p.positions {
+                    t[a] = row.get(k).copied().unwrap_or(0.0) * conv.mpu;
+                }
+                let half = |i: usize| {
+                    let i = p.first_angle + i;
+                    (cosines.get(i).copied().unwrap_or(1.0), sines.get(i).copied().unwrap_or(0.0))
+                };
+                let q = match *p.axes.as_slice() {
+                    // Three rotations, nearly every joint of every file: the first axis quaternion as it
+                    // is, then two products, no branch on the angles.
+                    [a, b, c] => {
+                        let (c0, s0) = half(0);
+                        let mut q = [c0, 0.0, 0.0, 0.0];
+                        if let Some(v) = q.get_mut(a + 1) {
+                            *v = s0;
+                        }
+                        let (c1, s1) = half(1);
+                        let q = mul_axis(q, b, c1, s1);
+                        let (c2, s2) = half(2);
+                        mul_axis(q, c, c2, s2)
+                    }
+                    _ => {
+                        // w, x, y, z
+                        let mut q = [1.0f64, 0.0, 0.0, 0.0];
+                        for (i, &a) in p.axes.iter().enumerate() {
+                            let (cs, sn) = half(i);
                             // Zero angles are common (fingers, the T-pose frame): skip the product.
                             if sn != 0.0 {
                                 q = mul_axis(q, a, cs, sn);
                             }
-                            r += 1;
                         }
+                        q
                     }
-                    k += 1;
-                }
+                };
                 translations.push(t);
                 rotations.push(UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3])));
             }
@@ -949,33 +972,33 @@ pub fn sin_cos_half_degrees(deg: f64) -> (f64, f64) {
 }
 
 /// [`sin_cos_half_degrees`] for `|deg| <= 2e9`, branch-free so that a loop over it vectorizes: a quadrant
-/// reduction that is exact (Sterbenz), Taylor polynomials on [-pi/4, pi/4] (sine to x^15, cosine to x^16:
-/// truncation below 5e-17) in Estrin's scheme, and the quadrant applied with bit selects.
+/// reduction that is exact (Sterbenz), minimax polynomials on [-pi/4, pi/4] (sine to x^13, cosine to
+/// x^14) in Estrin's scheme, and the quadrant applied with bit selects.
 #[inline(always)]
 fn sin_cos_kernel(deg: f64) -> (f64, f64) {
     // Round to nearest by the 1.5 * 2^52 trick (no libm call on baseline x86-64, exact for |t| < 2^51);
     // the low bits of t's mantissa are then k mod 4.
     const SHIFT: f64 = 6755399441055744.0;
-    const S: [f64; 8] = [
+    // Minimax coefficients on [-pi/4, pi/4] (fdlibm's __kernel_sin and __kernel_cos, error below 2^-58),
+    // one term shorter each than Taylor polynomials of the same accuracy.
+    const S: [f64; 7] = [
         1.0,
-        -1.0 / 6.0,
-        1.0 / 120.0,
-        -1.0 / 5040.0,
-        1.0 / 362880.0,
-        -1.0 / 39916800.0,
-        1.0 / 6227020800.0,
-        -1.0 / 1307674368000.0,
+        -0.16666666666666632,
+        0.00833333333332249,
+        -0.0001984126982985795,
+        2.7557313707070068e-06,
+        -2.5050760253406863e-08,
+        1.58969099521155e-10,
     ];
-    const C: [f64; 9] = [
+    const C: [f64; 8] = [
         1.0,
         -0.5,
-        1.0 / 24.0,
-        -1.0 / 720.0,
-        1.0 / 40320.0,
-        -1.0 / 3628800.0,
-        1.0 / 479001600.0,
-        -1.0 / 87178291200.0,
-        1.0 / 20922789888000.0,
+        0.0416666666666666,
+        -0.001388888888887411,
+        2.480158728947673e-05,
+        -2.7557314351390663e-07,
+        2.087572321298175e-09,
+        -1.1359647557788195e-11,
     ];
     let h = deg * 0.5;
     let t = h * (1.0 / 90.0) + SHIFT;
@@ -987,10 +1010,10 @@ fn sin_cos_kernel(deg: f64) -> (f64, f64) {
     let x4 = x2 * x2;
     let x8 = x4 * x4;
     let s_lo = (S[0] + S[1] * x2) + (S[2] + S[3] * x2) * x4;
-    let s_hi = (S[4] + S[5] * x2) + (S[6] + S[7] * x2) * x4;
+    let s_hi = (S[4] + S[5] * x2) + S[6] * x4;
     let s = x * (s_lo + s_hi * x8);
     let c_lo = (C[0] + C[1] * x2) + (C[2] + C[3] * x2) * x4;
-    let c_hi = (C[4] + C[5] * x2) + (C[6] + C[7] * x2) * x4 + C[8] * x8;
+    let c_hi = (C[4] + C[5] * x2) + (C[6] + C[7] * x2) * x4;
     let c = c_lo + c_hi * x8;
     // Quadrant q: 0 (s, c), 1 (c, -s), 2 (-s, -c), 3 (-c, s).
     let swap = 0u64.wrapping_sub(quadrant & 1);
@@ -1194,6 +1217,57 @@ mod tests {
             let want = axis_q(axes[0], 10.0) * axis_q(axes[1], -35.0) * axis_q(axes[2], 123.5);
             assert!(q.angle_to(&want) < 1e-14, "{names}: {q:?} vs {want:?}");
         }
+    }
+
+    #[test]
+    fn joint_rotations_match_axis_angle_products_for_every_order_and_count() {
+        // Every order of one, two and three rotation channels (three takes the unrolled path, the others
+        // the general one), angles from a fixed pseudo-random walk plus zeros and multiples of 90.
+        let names = ["Xrotation", "Yrotation", "Zrotation"];
+        let mut orders: Vec<Vec<usize>> = Vec::new();
+        for a in 0..3 {
+            orders.push(vec![a]);
+            for b in (0..3).filter(|&b| b != a) {
+                orders.push(vec![a, b]);
+                orders.push(vec![a, b, 3 - a - b]);
+            }
+        }
+        let mut x: u64 = 0x2545F4914F6CDD1D;
+        let mut angle = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            match x % 8 {
+                0 => 0.0,
+                1 => 90.0 * ((x >> 8) % 9) as f64 - 360.0,
+                _ => ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1440.0,
+            }
+        };
+        let mut worst: f64 = 0.0;
+        for axes in &orders {
+            let list: Vec<&str> = axes.iter().map(|&a| names[a]).collect();
+            let mut text = format!(
+                "HIERARCHY\nROOT r\n{{\nOFFSET 0 0 0\nCHANNELS {} {}\n}}\nMOTION\nFrames: 200\nFrame Time: 0.1\n",
+                axes.len(),
+                list.join(" ")
+            );
+            let mut want = Vec::new();
+            for _ in 0..200 {
+                let v: Vec<f64> = axes.iter().map(|_| angle()).collect();
+                let row: Vec<String> = v.iter().map(|a| format!("{a}")).collect();
+                text.push_str(&row.join(" "));
+                text.push('\n');
+                want.push(
+                    axes.iter().zip(&v).fold(UnitQuaternion::identity(), |q, (&a, &d)| q * axis_q(a, d)),
+                );
+            }
+            let sk = ok(&text).skeleton.unwrap();
+            for (q, w) in sk.rotations.iter().zip(&want) {
+                assert!((q.norm() - 1.0).abs() < 1e-15, "{axes:?}: {q:?}");
+                worst = worst.max(q.angle_to(w));
+            }
+        }
+        assert!(worst < 1e-12, "worst {worst}");
     }
 
     #[test]
