@@ -1561,6 +1561,39 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// The number parser gives exactly `str::parse`'s bits for any decimal: signs, leading zeros,
+        /// up to 30 digits in each part, a missing part, exponents of any sign and size; whatever follows
+        /// the delimiter does not matter.
+        #[test]
+        fn number_parser_is_bit_identical_to_std(
+            sign in proptest::sample::select(vec!["", "-", "+"]),
+            int in "[0-9]{0,30}",
+            frac in proptest::option::of("[0-9]{0,30}"),
+            exp in proptest::option::of(("[eE]", proptest::sample::select(vec!["", "-", "+"]), "[0-9]{1,4}")),
+            after in proptest::sample::select(vec!["", " ", "\t", "\n", "\r\n", " 12.5 -3"]),
+        ) {
+            let mut tok = format!("{sign}{int}");
+            if let Some(f) = &frac {
+                tok.push('.');
+                tok.push_str(f);
+            }
+            if let Some((e, es, ed)) = &exp {
+                tok.push_str(&format!("{e}{es}{ed}"));
+            }
+            let digits = int.len() + frac.as_ref().map_or(0, |f| f.len());
+            proptest::prop_assume!(digits > 0);
+            let want = tok.parse::<f64>().expect("a decimal std parses");
+            let text = format!("{tok}{after}");
+            let (got, end) = parse_f64(text.as_bytes(), 0);
+            proptest::prop_assert_eq!(end, tok.len());
+            proptest::prop_assert_eq!(got.map(f64::to_bits), Some(want.to_bits()), "{}", tok);
+            if want.is_finite() {
+                proptest::prop_assert_eq!(number(tok.as_bytes()).map(f64::to_bits), Ok(want.to_bits()));
+            }
+        }
+    }
+
     #[test]
     fn fast_sin_cos_matches_std() {
         // std's argument deg * pi / 360 carries its own rounding (about 1e-16 of its size), so the bound
