@@ -805,7 +805,8 @@ impl<'a> Parser<'a> {
         let mut translations: Vec<Vector3<f64>> = Vec::with_capacity(frames * nj);
         let mut rotations: Vec<UnitQuaternion<f64>> = Vec::with_capacity(frames * nj);
         let mut row = vec![0.0f64; conv.channels];
-        let mut dens = vec![1.0f64; conv.channels];
+        // Each value as an exact mantissa and the power of ten that divides it.
+        let mut pows = vec![0u8; conv.channels];
         // Half-angle sines and cosines for the whole row in one branch-free loop (it vectorizes), then
         // composed per joint.
         let mut angles = vec![0.0f64; conv.rot_at.len()];
@@ -813,10 +814,16 @@ impl<'a> Parser<'a> {
         let mut cosines = vec![0.0f64; conv.rot_at.len()];
         for f in 0..frames {
             if conv.channels > 0 {
-                self.row(&mut row, &mut dens, f, frames)?;
+                self.row(&mut row, &mut pows, f, frames)?;
             }
+            let value = |k: usize| -> (f64, usize) {
+                (row.get(k).copied().unwrap_or(0.0), pows.get(k).map_or(0, |&p| p as usize))
+            };
             for (a, &k) in angles.iter_mut().zip(&conv.rot_at) {
-                let v = row.get(k).copied().unwrap_or(0.0);
+                // An angle only feeds a sine and a cosine: the reciprocal power of ten (a product, not a
+                // division; within an ulp of the exact quotient) is plenty.
+                let (m, p) = value(k);
+                let v = m * RECIP10.get(p).copied().unwrap_or(1.0);
                 *a = if v.abs() > 2.0e9 { v % 720.0 } else { v };
             }
             for ((a, s), c) in angles.iter().zip(sines.iter_mut()).zip(cosines.iter_mut()) {
@@ -825,7 +832,9 @@ impl<'a> Parser<'a> {
             for p in &conv.plan {
                 let mut t = p.offset;
                 for &(k, a) in &p.positions {
-                    t[a] = row.get(k).copied().unwrap_or(0.0) * conv.mpu;
+                    // Positions are exact: the correctly rounded quotient, then the unit.
+                    let (m, p) = value(k);
+                    t[a] = m / POW10.get(p).copied().unwrap_or(1.0) * conv.mpu;
                 }
                 let half = |i: usize| {
                     let i = p.first_angle + i;
@@ -867,7 +876,8 @@ impl<'a> Parser<'a> {
 
     /// Parses one motion row of exactly `row.len()` values, skipping blank lines before it.
     #[inline]
-    fn row(&mut self, row: &mut [f64], dens: &mut [f64], f: usize, frames: usize) -> Result<()> {
+    /// Each value is left as its exact mantissa in `row` and the power of ten dividing it in `pows`.
+    fn row(&mut self, row: &mut [f64], pows: &mut [u8], f: usize, frames: usize) -> Result<()> {
         self.skip_ws();
         if self.pos >= self.b.len() {
             return Err(self.err(
@@ -878,7 +888,7 @@ impl<'a> Parser<'a> {
         let n = row.len();
         let b = self.b;
         let mut i = self.pos;
-        for (k, (slot, den)) in row.iter_mut().zip(dens.iter_mut()).enumerate() {
+        for (k, (slot, pow)) in row.iter_mut().zip(pows.iter_mut()).enumerate() {
             while i < b.len() && is_inline_ws(b[i]) {
                 i += 1;
             }
@@ -895,7 +905,7 @@ impl<'a> Parser<'a> {
             let (v, end) = parse_ratio(b, i);
             match v {
                 // The fast path is finite by construction; the slow one may overflow.
-                Some((v, d)) if v.is_finite() => (*slot, *den) = (v, d),
+                Some((v, p)) if v.is_finite() => (*slot, *pow) = (v, p),
                 _ => {
                     let tok = &b[i..end];
                     let msg = number(tok).err().unwrap_or_else(|| "expected a number".into());
@@ -906,9 +916,6 @@ impl<'a> Parser<'a> {
                 }
             }
             i = end;
-        }
-        for (v, d) in row.iter_mut().zip(dens.iter()) {
-            *v /= *d;
         }
         self.pos = i;
         self.skip_inline_ws();
@@ -1056,6 +1063,12 @@ fn digit_run(s: &[u8], i: &mut usize, mant: &mut u64) -> usize {
     *i - start
 }
 
+/// `10^-i`, correctly rounded.
+const RECIP10: [f64; 23] = [
+    1e0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14, 1e-15,
+    1e-16, 1e-17, 1e-18, 1e-19, 1e-20, 1e-21, 1e-22,
+];
+
 const POW10: [f64; 23] = [
     1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18,
     1e19, 1e20, 1e21, 1e22,
@@ -1068,14 +1081,14 @@ const POW10: [f64; 23] = [
 #[inline]
 fn parse_f64(b: &[u8], start: usize) -> (Option<f64>, usize) {
     let (v, end) = parse_ratio(b, start);
-    (v.map(|(n, d)| n / d), end)
+    (v.map(|(n, p)| n / POW10.get(p as usize).copied().unwrap_or(1.0)), end)
 }
 
-/// [`parse_f64`] with the final division left to the caller: the value is `num / den`, both exact, so
-/// the quotient is correctly rounded. A motion row divides all its values in one loop, off the parser's
-/// dependency chain.
+/// [`parse_f64`] with the final division left to the caller: the value is `num / 10^pow`, both exact,
+/// so the quotient is correctly rounded. A motion row's positions divide later, off the parser's
+/// dependency chain, and its angles multiply by the reciprocal instead.
 #[inline(always)]
-fn parse_ratio(b: &[u8], start: usize) -> (Option<(f64, f64)>, usize) {
+fn parse_ratio(b: &[u8], start: usize) -> (Option<(f64, u8)>, usize) {
     let s = b.get(start..).unwrap_or(&[]);
     // Branch-free sign: in motion rows it is a coin toss, which a branch would mispredict half the time.
     let first = s.first().copied().unwrap_or(0);
@@ -1093,7 +1106,7 @@ fn parse_ratio(b: &[u8], start: usize) -> (Option<(f64, f64)>, usize) {
     // It is the general path's Clinger case below with an exponent of `-frac`.
     if s.get(i).is_none_or(|&c| is_delim(c)) && (1..=19).contains(&ndigits) && mant <= (1u64 << 53) {
         let m = f64::from_bits((mant as i64 as f64).to_bits() | (neg as u64) << 63);
-        return (Some((m, POW10[frac])), start + i);
+        return (Some((m, frac as u8)), start + i);
     }
     let mut exp = -(frac as i64);
     let mut ok = ndigits > 0;
@@ -1134,11 +1147,11 @@ fn parse_ratio(b: &[u8], start: usize) -> (Option<(f64, f64)>, usize) {
     }
     if ndigits <= 19 && mant <= (1u64 << 53) && (-22..=22).contains(&exp) {
         let m = if neg { -(mant as i64 as f64) } else { mant as i64 as f64 };
-        let r = if exp < 0 { (m, POW10[(-exp) as usize]) } else { (m * POW10[exp as usize], 1.0) };
+        let r = if exp < 0 { (m, (-exp) as u8) } else { (m * POW10[exp as usize], 0) };
         return (Some(r), start + i);
     }
     let v = std::str::from_utf8(&s[..i]).ok().and_then(|t| t.parse::<f64>().ok());
-    (v.map(|v| (v, 1.0)), start + i)
+    (v.map(|v| (v, 0)), start + i)
 }
 
 #[cfg(test)]
