@@ -812,6 +812,7 @@ impl<'a> Parser<'a> {
         let mut angles = vec![0.0f64; conv.rot_at.len()];
         let mut sines = vec![0.0f64; conv.rot_at.len()];
         let mut cosines = vec![0.0f64; conv.rot_at.len()];
+        let table = HalfAngles::new();
         for f in 0..frames {
             if conv.channels > 0 {
                 self.row(&mut row, &mut pows, f, frames)?;
@@ -827,7 +828,7 @@ impl<'a> Parser<'a> {
                 *a = if v.abs() > 2.0e9 { v % 720.0 } else { v };
             }
             for ((a, s), c) in angles.iter().zip(sines.iter_mut()).zip(cosines.iter_mut()) {
-                (*s, *c) = sin_cos_kernel(*a);
+                (*s, *c) = table.sin_cos(*a);
             }
             for p in &conv.plan {
                 let mut t = p.offset;
@@ -1030,6 +1031,47 @@ fn sin_cos_kernel(deg: f64) -> (f64, f64) {
     let s_sign = (quadrant & 2) << 62;
     let c_sign = (quadrant.wrapping_add(1) & 2) << 62;
     (f64::from_bits(s_out ^ s_sign), f64::from_bits(c_out ^ c_sign))
+}
+
+/// Sines and cosines of half-angles at the table's steps, for [`HalfAngles::sin_cos`].
+struct HalfAngles {
+    sin: [f64; HalfAngles::SIZE],
+    cos: [f64; HalfAngles::SIZE],
+}
+
+impl HalfAngles {
+    const SIZE: usize = 512;
+    /// Degrees of half-angle between entries: 360 / 512, exact in binary.
+    const STEP: f64 = 0.703125;
+
+    /// The table from [`sin_cos_kernel`]: to about one ulp, exact at multiples of 90 degrees.
+    fn new() -> Self {
+        let mut t = HalfAngles { sin: [0.0; Self::SIZE], cos: [0.0; Self::SIZE] };
+        for (k, (s, c)) in t.sin.iter_mut().zip(t.cos.iter_mut()).enumerate() {
+            (*s, *c) = sin_cos_kernel(2.0 * Self::STEP * k as f64);
+        }
+        t
+    }
+
+    /// [`sin_cos_half_degrees`] for `|deg| <= 2e9`, in fewer operations than [`sin_cos_kernel`]: the
+    /// half-angle is the nearest table step plus a remainder of at most 0.36 degrees (the subtraction is
+    /// exact), whose sine and cosine minus one short polynomials give to far below an ulp (the first terms
+    /// left out are under 1e-19), then the angle-sum formulas.
+    #[inline(always)]
+    fn sin_cos(&self, deg: f64) -> (f64, f64) {
+        const SHIFT: f64 = 6755399441055744.0;
+        let h = deg * 0.5;
+        let t = h * (1.0 / Self::STEP) + SHIFT;
+        // The low bits of t's mantissa are the step number modulo 512 (as in sin_cos_kernel).
+        let k = (t.to_bits() as usize) & (Self::SIZE - 1);
+        let r = h - (t - SHIFT) * Self::STEP;
+        let x = r * (std::f64::consts::PI / 180.0);
+        let x2 = x * x;
+        let sr = x + x * x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0));
+        let cm1 = x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0)));
+        let (sk, ck) = (self.sin.get(k).copied().unwrap_or(0.0), self.cos.get(k).copied().unwrap_or(1.0));
+        (sk + (sk * cm1 + ck * sr), ck + (ck * cm1 - sk * sr))
+    }
 }
 
 /// Parses a whole token as a finite number, or says what is wrong with it.
@@ -1626,6 +1668,34 @@ mod tests {
         assert_eq!(sin_cos_half_degrees(360.0), (0.0, -1.0));
         let (s, c) = sin_cos_half_degrees(1e300);
         assert!(s.is_finite() && c.is_finite() && (s * s + c * c - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn half_angle_table_matches_std() {
+        let table = HalfAngles::new();
+        let mut worst: f64 = 0.0;
+        let mut x: u64 = 0x9E3779B97F4A7C15;
+        for i in -200_000..=200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            // A regular sweep, and the decimals of motion rows (4 places) from pseudo-random mantissas.
+            for deg in [i as f64 * 0.0137, (x % 7_200_000) as f64 / 1e4 - 360.0] {
+                let (s, c) = table.sin_cos(deg);
+                let h = deg.to_radians() * 0.5;
+                let (s0, c0) = h.sin_cos();
+                worst = worst.max((s - s0).abs().max((c - c0).abs()) / (1.0 + h.abs()));
+            }
+        }
+        assert!(worst < 4e-16, "worst {worst}");
+        for k in -8..=8 {
+            let deg = 180.0 * k as f64;
+            assert_eq!(table.sin_cos(deg), sin_cos_half_degrees(deg), "{deg}");
+        }
+        assert_eq!(table.sin_cos(180.0), (1.0, 0.0));
+        assert_eq!(table.sin_cos(-180.0), (-1.0, 0.0));
+        let (s, c) = table.sin_cos(2e9);
+        assert!((s * s + c * c - 1.0).abs() < 1e-15);
     }
 
     #[test]
