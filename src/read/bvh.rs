@@ -807,8 +807,8 @@ impl<'a> Parser<'a> {
         let mut row = vec![0.0f64; conv.channels];
         // Each value as an exact mantissa and the power of ten that divides it.
         let mut pows = vec![0u8; conv.channels];
-        // Half-angle sines and cosines for the whole row in one branch-free loop (it vectorizes), then
-        // composed per joint.
+        // Half-angle sines and cosines for the whole row in one branch-free loop of their own (from the
+        // table: fewer operations than the full kernel), then composed per joint.
         let mut angles = vec![0.0f64; conv.rot_at.len()];
         let mut sines = vec![0.0f64; conv.rot_at.len()];
         let mut cosines = vec![0.0f64; conv.rot_at.len()];
@@ -973,7 +973,8 @@ fn mul_axis(q: [f64; 4], axis: usize, c: f64, s: f64) -> [f64; 4] {
 }
 
 /// Sine and cosine of half of `deg` degrees, to about one ulp, exact at multiples of 180 degrees.
-/// Several times faster than `f64::sin_cos` (the reader's hot spot: three per joint per frame).
+/// Several times faster than `f64::sin_cos`; the reader itself goes faster still through `HalfAngles`,
+/// which this builds.
 #[inline]
 pub fn sin_cos_half_degrees(deg: f64) -> (f64, f64) {
     sin_cos_kernel(if deg.abs() > 2.0e9 { deg % 720.0 } else { deg })
