@@ -824,7 +824,7 @@ impl<'a> Parser<'a> {
                 // An angle only feeds a sine and a cosine: the reciprocal power of ten (a product, not a
                 // division; within an ulp of the exact quotient) is plenty.
                 let (m, p) = value(k);
-                let v = m * RECIP10.get(p).copied().unwrap_or(1.0);
+                let v = m * RECIP10[p.min(RECIP10.len() - 1)];
                 *a = if v.abs() > 2.0e9 { v % 720.0 } else { v };
             }
             for ((a, s), c) in angles.iter().zip(sines.iter_mut()).zip(cosines.iter_mut()) {
@@ -1148,7 +1148,8 @@ fn parse_ratio(b: &[u8], start: usize) -> (Option<(f64, u8)>, usize) {
     // The common case, decided first: no exponent, a delimiter (or the end) next, an exact mantissa.
     // It is the general path's Clinger case below with an exponent of `-frac`.
     if s.get(i).is_none_or(|&c| is_delim(c)) && (1..=19).contains(&ndigits) && mant <= (1u64 << 53) {
-        let m = f64::from_bits((mant as i64 as f64).to_bits() | (neg as u64) << 63);
+        // A product by -1 or 1 (exact, and -0 for a negative zero) keeps the sign off the integer unit.
+        let m = mant as i64 as f64 * [1.0, -1.0][neg as usize];
         return (Some((m, frac as u8)), start + i);
     }
     let mut exp = -(frac as i64);
