@@ -188,8 +188,8 @@ struct Header {
 
 /// How a motion row becomes joint samples.
 struct Conv {
-    /// Per joint: its offset in metres and where each of its channels' values goes.
-    plan: Vec<(Vector3<f64>, Vec<Slot>)>,
+    /// Per joint, in joint order.
+    plan: Vec<JointPlan>,
     /// The rotation channels' places in a row.
     rot_at: Vec<usize>,
     channels: usize,
@@ -197,11 +197,17 @@ struct Conv {
     joints: usize,
 }
 
-/// Where a channel's value goes, for one joint.
-#[derive(Clone, Copy)]
-enum Slot {
-    Position(usize),
-    Rotation(usize),
+/// How one joint's sample is made from a motion row, decided once per file rather than per channel per
+/// frame.
+struct JointPlan {
+    /// Rest offset in metres.
+    offset: Vector3<f64>,
+    /// Per position channel: its place in the row and the axis (0 = x) it replaces.
+    positions: Vec<(usize, usize)>,
+    /// The rotation channels' axes (0 = X) in file order. Their angles are consecutive in the row's
+    /// angle list, from `first_angle`.
+    axes: Vec<usize>,
+    first_angle: usize,
 }
 
 struct Parser<'a> {
@@ -219,7 +225,9 @@ fn is_inline_ws(c: u8) -> bool {
 
 #[inline]
 fn is_delim(c: u8) -> bool {
-    c == b' ' || c == b'\t' || c == b'\n' || c == b'\r' || c == 0x0b || c == 0x0c
+    // One bit test instead of six comparisons: the set is space and 0x09 to 0x0d.
+    const SET: u64 = 1 << b' ' | 1 << b'\t' | 1 << b'\n' | 1 << 0x0b | 1 << 0x0c | 1 << b'\r';
+    c < 64 && (SET >> c) & 1 == 1
 }
 
 fn show(tok: &[u8]) -> String {
@@ -749,29 +757,33 @@ impl<'a> Parser<'a> {
         let nj = h.joints.len();
         let frames = header.frames;
         // Per joint: scaled offset, and where each of its channels' values goes.
-        let mut plan: Vec<(Vector3<f64>, Vec<Slot>)> = Vec::with_capacity(nj);
-        for j in &h.joints {
-            let slots = j
-                .channels
-                .iter()
-                .map(|c| match c {
-                    Channel::Xposition => Slot::Position(0),
-                    Channel::Yposition => Slot::Position(1),
-                    Channel::Zposition => Slot::Position(2),
-                    Channel::Xrotation => Slot::Rotation(0),
-                    Channel::Yrotation => Slot::Rotation(1),
-                    Channel::Zrotation => Slot::Rotation(2),
-                })
-                .collect();
-            plan.push((j.offset * mpu, slots));
-        }
+        let mut plan: Vec<JointPlan> = Vec::with_capacity(nj);
         // The rotation channels' places in a row, in row order.
-        let rot_at: Vec<usize> = plan
-            .iter()
-            .flat_map(|(_, slots)| slots.iter())
-            .enumerate()
-            .filter_map(|(k, s)| matches!(s, Slot::Rotation(_)).then_some(k))
-            .collect();
+        let mut rot_at: Vec<usize> = Vec::new();
+        let mut k = 0;
+        for j in &h.joints {
+            let mut p = JointPlan {
+                offset: j.offset * mpu,
+                positions: Vec::new(),
+                axes: Vec::new(),
+                first_angle: rot_at.len(),
+            };
+            for c in &j.channels {
+                match c {
+                    Channel::Xposition => p.positions.push((k, 0)),
+                    Channel::Yposition => p.positions.push((k, 1)),
+                    Channel::Zposition => p.positions.push((k, 2)),
+                    Channel::Xrotation => p.axes.push(0),
+                    Channel::Yrotation => p.axes.push(1),
+                    Channel::Zrotation => p.axes.push(2),
+                }
+                if matches!(c, Channel::Xrotation | Channel::Yrotation | Channel::Zrotation) {
+                    rot_at.push(k);
+                }
+                k += 1;
+            }
+            plan.push(p);
+        }
         let conv = Conv { plan, rot_at, channels: h.channels, mpu, joints: nj };
         let (translations, rotations) = self.rows(&conv, frames)?;
         let mut joints = Vec::with_capacity(nj);
@@ -793,46 +805,69 @@ impl<'a> Parser<'a> {
         let mut translations: Vec<Vector3<f64>> = Vec::with_capacity(frames * nj);
         let mut rotations: Vec<UnitQuaternion<f64>> = Vec::with_capacity(frames * nj);
         let mut row = vec![0.0f64; conv.channels];
-        let mut dens = vec![1.0f64; conv.channels];
-        // Half-angle sines and cosines for the whole row in one branch-free loop (it vectorizes), then
-        // composed per joint.
+        // Each value as an exact mantissa and the power of ten that divides it.
+        let mut pows = vec![0u8; conv.channels];
+        // Half-angle sines and cosines for the whole row in one branch-free loop of their own (from the
+        // table: fewer operations than the full kernel), then composed per joint.
         let mut angles = vec![0.0f64; conv.rot_at.len()];
         let mut sines = vec![0.0f64; conv.rot_at.len()];
         let mut cosines = vec![0.0f64; conv.rot_at.len()];
+        let table = HalfAngles::new();
         for f in 0..frames {
             if conv.channels > 0 {
-                self.row(&mut row, &mut dens, f, frames)?;
+                self.row(&mut row, &mut pows, f, frames)?;
             }
+            let value = |k: usize| -> (f64, usize) {
+                (row.get(k).copied().unwrap_or(0.0), pows.get(k).map_or(0, |&p| p as usize))
+            };
             for (a, &k) in angles.iter_mut().zip(&conv.rot_at) {
-                let v = row.get(k).copied().unwrap_or(0.0);
+                // An angle only feeds a sine and a cosine: the reciprocal power of ten (a product, not a
+                // division; within an ulp of the exact quotient) is plenty.
+                let (m, p) = value(k);
+                let v = m * RECIP10[p.min(RECIP10.len() - 1)];
                 *a = if v.abs() > 2.0e9 { v % 720.0 } else { v };
             }
             for ((a, s), c) in angles.iter().zip(sines.iter_mut()).zip(cosines.iter_mut()) {
-                (*s, *c) = sin_cos_kernel(*a);
+                (*s, *c) = table.sin_cos(*a);
             }
-            let mut k = 0;
-            let mut r = 0;
-            for (offset, slots) in &conv.plan {
-                let mut t = *offset;
-                // w, x, y, z
-                let mut q = [1.0f64, 0.0, 0.0, 0.0];
-                for s in slots {
-                    match *s {
-                        Slot::Position(a) => t[a] = row.get(k).copied().unwrap_or(0.0) * conv.mpu,
-                        Slot::Rotation(a) => {
-                            let (sn, cs) = (
-                                sines.get(r).copied().unwrap_or(0.0),
-                                cosines.get(r).copied().unwrap_or(1.0),
-                            );
+            for p in &conv.plan {
+                let mut t = p.offset;
+                for &(k, a) in &p.positions {
+                    // Positions are exact: the correctly rounded quotient, then the unit.
+                    let (m, p) = value(k);
+                    t[a] = m / POW10.get(p).copied().unwrap_or(1.0) * conv.mpu;
+                }
+                let half = |i: usize| {
+                    let i = p.first_angle + i;
+                    (cosines.get(i).copied().unwrap_or(1.0), sines.get(i).copied().unwrap_or(0.0))
+                };
+                let q = match *p.axes.as_slice() {
+                    // Three rotations, nearly every joint of every file: the first axis quaternion as it
+                    // is, then two products, no branch on the angles.
+                    [a, b, c] => {
+                        let (c0, s0) = half(0);
+                        let mut q = [c0, 0.0, 0.0, 0.0];
+                        if let Some(v) = q.get_mut(a + 1) {
+                            *v = s0;
+                        }
+                        let (c1, s1) = half(1);
+                        let q = mul_axis(q, b, c1, s1);
+                        let (c2, s2) = half(2);
+                        mul_axis(q, c, c2, s2)
+                    }
+                    _ => {
+                        // w, x, y, z
+                        let mut q = [1.0f64, 0.0, 0.0, 0.0];
+                        for (i, &a) in p.axes.iter().enumerate() {
+                            let (cs, sn) = half(i);
                             // Zero angles are common (fingers, the T-pose frame): skip the product.
                             if sn != 0.0 {
                                 q = mul_axis(q, a, cs, sn);
                             }
-                            r += 1;
                         }
+                        q
                     }
-                    k += 1;
-                }
+                };
                 translations.push(t);
                 rotations.push(UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3])));
             }
@@ -842,7 +877,8 @@ impl<'a> Parser<'a> {
 
     /// Parses one motion row of exactly `row.len()` values, skipping blank lines before it.
     #[inline]
-    fn row(&mut self, row: &mut [f64], dens: &mut [f64], f: usize, frames: usize) -> Result<()> {
+    /// Each value is left as its exact mantissa in `row` and the power of ten dividing it in `pows`.
+    fn row(&mut self, row: &mut [f64], pows: &mut [u8], f: usize, frames: usize) -> Result<()> {
         self.skip_ws();
         if self.pos >= self.b.len() {
             return Err(self.err(
@@ -853,7 +889,7 @@ impl<'a> Parser<'a> {
         let n = row.len();
         let b = self.b;
         let mut i = self.pos;
-        for (k, (slot, den)) in row.iter_mut().zip(dens.iter_mut()).enumerate() {
+        for (k, (slot, pow)) in row.iter_mut().zip(pows.iter_mut()).enumerate() {
             while i < b.len() && is_inline_ws(b[i]) {
                 i += 1;
             }
@@ -870,7 +906,7 @@ impl<'a> Parser<'a> {
             let (v, end) = parse_ratio(b, i);
             match v {
                 // The fast path is finite by construction; the slow one may overflow.
-                Some((v, d)) if v.is_finite() => (*slot, *den) = (v, d),
+                Some((v, p)) if v.is_finite() => (*slot, *pow) = (v, p),
                 _ => {
                     let tok = &b[i..end];
                     let msg = number(tok).err().unwrap_or_else(|| "expected a number".into());
@@ -881,9 +917,6 @@ impl<'a> Parser<'a> {
                 }
             }
             i = end;
-        }
-        for (v, d) in row.iter_mut().zip(dens.iter()) {
-            *v /= *d;
         }
         self.pos = i;
         self.skip_inline_ws();
@@ -940,40 +973,41 @@ fn mul_axis(q: [f64; 4], axis: usize, c: f64, s: f64) -> [f64; 4] {
 }
 
 /// Sine and cosine of half of `deg` degrees, to about one ulp, exact at multiples of 180 degrees.
-/// Several times faster than `f64::sin_cos` (the reader's hot spot: three per joint per frame).
+/// Several times faster than `f64::sin_cos`; the reader itself goes faster still through `HalfAngles`,
+/// which this builds.
 #[inline]
 pub fn sin_cos_half_degrees(deg: f64) -> (f64, f64) {
     sin_cos_kernel(if deg.abs() > 2.0e9 { deg % 720.0 } else { deg })
 }
 
 /// [`sin_cos_half_degrees`] for `|deg| <= 2e9`, branch-free so that a loop over it vectorizes: a quadrant
-/// reduction that is exact (Sterbenz), Taylor polynomials on [-pi/4, pi/4] (sine to x^15, cosine to x^16:
-/// truncation below 5e-17) in Estrin's scheme, and the quadrant applied with bit selects.
+/// reduction that is exact (Sterbenz), minimax polynomials on [-pi/4, pi/4] (sine to x^13, cosine to
+/// x^14) in Estrin's scheme, and the quadrant applied with bit selects.
 #[inline(always)]
 fn sin_cos_kernel(deg: f64) -> (f64, f64) {
     // Round to nearest by the 1.5 * 2^52 trick (no libm call on baseline x86-64, exact for |t| < 2^51);
     // the low bits of t's mantissa are then k mod 4.
     const SHIFT: f64 = 6755399441055744.0;
-    const S: [f64; 8] = [
+    // Minimax coefficients on [-pi/4, pi/4] (fdlibm's __kernel_sin and __kernel_cos, error below 2^-58),
+    // one term shorter each than Taylor polynomials of the same accuracy.
+    const S: [f64; 7] = [
         1.0,
-        -1.0 / 6.0,
-        1.0 / 120.0,
-        -1.0 / 5040.0,
-        1.0 / 362880.0,
-        -1.0 / 39916800.0,
-        1.0 / 6227020800.0,
-        -1.0 / 1307674368000.0,
+        -0.16666666666666632,
+        0.00833333333332249,
+        -0.0001984126982985795,
+        2.7557313707070068e-06,
+        -2.5050760253406863e-08,
+        1.58969099521155e-10,
     ];
-    const C: [f64; 9] = [
+    const C: [f64; 8] = [
         1.0,
         -0.5,
-        1.0 / 24.0,
-        -1.0 / 720.0,
-        1.0 / 40320.0,
-        -1.0 / 3628800.0,
-        1.0 / 479001600.0,
-        -1.0 / 87178291200.0,
-        1.0 / 20922789888000.0,
+        0.0416666666666666,
+        -0.001388888888887411,
+        2.480158728947673e-05,
+        -2.7557314351390663e-07,
+        2.087572321298175e-09,
+        -1.1359647557788195e-11,
     ];
     let h = deg * 0.5;
     let t = h * (1.0 / 90.0) + SHIFT;
@@ -985,10 +1019,10 @@ fn sin_cos_kernel(deg: f64) -> (f64, f64) {
     let x4 = x2 * x2;
     let x8 = x4 * x4;
     let s_lo = (S[0] + S[1] * x2) + (S[2] + S[3] * x2) * x4;
-    let s_hi = (S[4] + S[5] * x2) + (S[6] + S[7] * x2) * x4;
+    let s_hi = (S[4] + S[5] * x2) + S[6] * x4;
     let s = x * (s_lo + s_hi * x8);
     let c_lo = (C[0] + C[1] * x2) + (C[2] + C[3] * x2) * x4;
-    let c_hi = (C[4] + C[5] * x2) + (C[6] + C[7] * x2) * x4 + C[8] * x8;
+    let c_hi = (C[4] + C[5] * x2) + (C[6] + C[7] * x2) * x4;
     let c = c_lo + c_hi * x8;
     // Quadrant q: 0 (s, c), 1 (c, -s), 2 (-s, -c), 3 (-c, s).
     let swap = 0u64.wrapping_sub(quadrant & 1);
@@ -998,6 +1032,47 @@ fn sin_cos_kernel(deg: f64) -> (f64, f64) {
     let s_sign = (quadrant & 2) << 62;
     let c_sign = (quadrant.wrapping_add(1) & 2) << 62;
     (f64::from_bits(s_out ^ s_sign), f64::from_bits(c_out ^ c_sign))
+}
+
+/// Sines and cosines of half-angles at the table's steps, for [`HalfAngles::sin_cos`].
+struct HalfAngles {
+    sin: [f64; HalfAngles::SIZE],
+    cos: [f64; HalfAngles::SIZE],
+}
+
+impl HalfAngles {
+    const SIZE: usize = 512;
+    /// Degrees of half-angle between entries: 360 / 512, exact in binary.
+    const STEP: f64 = 0.703125;
+
+    /// The table from [`sin_cos_kernel`]: to about one ulp, exact at multiples of 90 degrees.
+    fn new() -> Self {
+        let mut t = HalfAngles { sin: [0.0; Self::SIZE], cos: [0.0; Self::SIZE] };
+        for (k, (s, c)) in t.sin.iter_mut().zip(t.cos.iter_mut()).enumerate() {
+            (*s, *c) = sin_cos_kernel(2.0 * Self::STEP * k as f64);
+        }
+        t
+    }
+
+    /// [`sin_cos_half_degrees`] for `|deg| <= 2e9`, in fewer operations than [`sin_cos_kernel`]: the
+    /// half-angle is the nearest table step plus a remainder of at most 0.36 degrees (the subtraction is
+    /// exact), whose sine and cosine minus one short polynomials give to far below an ulp (the first terms
+    /// left out are under 1e-19), then the angle-sum formulas.
+    #[inline(always)]
+    fn sin_cos(&self, deg: f64) -> (f64, f64) {
+        const SHIFT: f64 = 6755399441055744.0;
+        let h = deg * 0.5;
+        let t = h * (1.0 / Self::STEP) + SHIFT;
+        // The low bits of t's mantissa are the step number modulo 512 (as in sin_cos_kernel).
+        let k = (t.to_bits() as usize) & (Self::SIZE - 1);
+        let r = h - (t - SHIFT) * Self::STEP;
+        let x = r * (std::f64::consts::PI / 180.0);
+        let x2 = x * x;
+        let sr = x + x * x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0));
+        let cm1 = x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0)));
+        let (sk, ck) = (self.sin.get(k).copied().unwrap_or(0.0), self.cos.get(k).copied().unwrap_or(1.0));
+        (sk + (sk * cm1 + ck * sr), ck + (ck * cm1 - sk * sr))
+    }
 }
 
 /// Parses a whole token as a finite number, or says what is wrong with it.
@@ -1031,6 +1106,12 @@ fn digit_run(s: &[u8], i: &mut usize, mant: &mut u64) -> usize {
     *i - start
 }
 
+/// `10^-i`, correctly rounded.
+const RECIP10: [f64; 23] = [
+    1e0, 1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14, 1e-15,
+    1e-16, 1e-17, 1e-18, 1e-19, 1e-20, 1e-21, 1e-22,
+];
+
 const POW10: [f64; 23] = [
     1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18,
     1e19, 1e20, 1e21, 1e22,
@@ -1043,36 +1124,35 @@ const POW10: [f64; 23] = [
 #[inline]
 fn parse_f64(b: &[u8], start: usize) -> (Option<f64>, usize) {
     let (v, end) = parse_ratio(b, start);
-    (v.map(|(n, d)| n / d), end)
+    (v.map(|(n, p)| n / POW10.get(p as usize).copied().unwrap_or(1.0)), end)
 }
 
-/// [`parse_f64`] with the final division left to the caller: the value is `num / den`, both exact, so
-/// the quotient is correctly rounded. A motion row divides all its values in one loop, off the parser's
-/// dependency chain.
+/// [`parse_f64`] with the final division left to the caller: the value is `num / 10^pow`, both exact,
+/// so the quotient is correctly rounded. A motion row's positions divide later, off the parser's
+/// dependency chain, and its angles multiply by the reciprocal instead.
 #[inline(always)]
-fn parse_ratio(b: &[u8], start: usize) -> (Option<(f64, f64)>, usize) {
+fn parse_ratio(b: &[u8], start: usize) -> (Option<(f64, u8)>, usize) {
     let s = b.get(start..).unwrap_or(&[]);
-    let mut i = 0;
-    let neg = match s.first() {
-        Some(b'-') => {
-            i = 1;
-            true
-        }
-        Some(b'+') => {
-            i = 1;
-            false
-        }
-        _ => false,
-    };
+    // Branch-free sign: in motion rows it is a coin toss, which a branch would mispredict half the time.
+    let first = s.first().copied().unwrap_or(0);
+    let neg = first == b'-';
+    let mut i = (neg || first == b'+') as usize;
     let mut mant: u64 = 0;
     let mut ndigits = digit_run(s, &mut i, &mut mant);
-    let mut exp: i64 = 0;
+    let mut frac = 0;
     if s.get(i) == Some(&b'.') {
         i += 1;
-        let frac = digit_run(s, &mut i, &mut mant);
-        exp = -(frac as i64);
+        frac = digit_run(s, &mut i, &mut mant);
         ndigits += frac;
     }
+    // The common case, decided first: no exponent, a delimiter (or the end) next, an exact mantissa.
+    // It is the general path's Clinger case below with an exponent of `-frac`.
+    if s.get(i).is_none_or(|&c| is_delim(c)) && (1..=19).contains(&ndigits) && mant <= (1u64 << 53) {
+        // A product by -1 or 1 (exact, and -0 for a negative zero) keeps the sign off the integer unit.
+        let m = mant as i64 as f64 * [1.0, -1.0][neg as usize];
+        return (Some((m, frac as u8)), start + i);
+    }
+    let mut exp = -(frac as i64);
     let mut ok = ndigits > 0;
     if ok && matches!(s.get(i), Some(b'e') | Some(b'E')) {
         i += 1;
@@ -1110,12 +1190,12 @@ fn parse_ratio(b: &[u8], start: usize) -> (Option<(f64, f64)>, usize) {
         return (None, start + i);
     }
     if ndigits <= 19 && mant <= (1u64 << 53) && (-22..=22).contains(&exp) {
-        let m = if neg { -(mant as f64) } else { mant as f64 };
-        let r = if exp < 0 { (m, POW10[(-exp) as usize]) } else { (m * POW10[exp as usize], 1.0) };
+        let m = if neg { -(mant as i64 as f64) } else { mant as i64 as f64 };
+        let r = if exp < 0 { (m, (-exp) as u8) } else { (m * POW10[exp as usize], 0) };
         return (Some(r), start + i);
     }
     let v = std::str::from_utf8(&s[..i]).ok().and_then(|t| t.parse::<f64>().ok());
-    (v.map(|v| (v, 1.0)), start + i)
+    (v.map(|v| (v, 0)), start + i)
 }
 
 #[cfg(test)]
@@ -1194,6 +1274,57 @@ mod tests {
             let want = axis_q(axes[0], 10.0) * axis_q(axes[1], -35.0) * axis_q(axes[2], 123.5);
             assert!(q.angle_to(&want) < 1e-14, "{names}: {q:?} vs {want:?}");
         }
+    }
+
+    #[test]
+    fn joint_rotations_match_axis_angle_products_for_every_order_and_count() {
+        // Every order of one, two and three rotation channels (three takes the unrolled path, the others
+        // the general one), angles from a fixed pseudo-random walk plus zeros and multiples of 90.
+        let names = ["Xrotation", "Yrotation", "Zrotation"];
+        let mut orders: Vec<Vec<usize>> = Vec::new();
+        for a in 0..3 {
+            orders.push(vec![a]);
+            for b in (0..3).filter(|&b| b != a) {
+                orders.push(vec![a, b]);
+                orders.push(vec![a, b, 3 - a - b]);
+            }
+        }
+        let mut x: u64 = 0x2545F4914F6CDD1D;
+        let mut angle = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            match x % 8 {
+                0 => 0.0,
+                1 => 90.0 * ((x >> 8) % 9) as f64 - 360.0,
+                _ => ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1440.0,
+            }
+        };
+        let mut worst: f64 = 0.0;
+        for axes in &orders {
+            let list: Vec<&str> = axes.iter().map(|&a| names[a]).collect();
+            let mut text = format!(
+                "HIERARCHY\nROOT r\n{{\nOFFSET 0 0 0\nCHANNELS {} {}\n}}\nMOTION\nFrames: 200\nFrame Time: 0.1\n",
+                axes.len(),
+                list.join(" ")
+            );
+            let mut want = Vec::new();
+            for _ in 0..200 {
+                let v: Vec<f64> = axes.iter().map(|_| angle()).collect();
+                let row: Vec<String> = v.iter().map(|a| format!("{a}")).collect();
+                text.push_str(&row.join(" "));
+                text.push('\n');
+                want.push(
+                    axes.iter().zip(&v).fold(UnitQuaternion::identity(), |q, (&a, &d)| q * axis_q(a, d)),
+                );
+            }
+            let sk = ok(&text).skeleton.unwrap();
+            for (q, w) in sk.rotations.iter().zip(&want) {
+                assert!((q.norm() - 1.0).abs() < 1e-15, "{axes:?}: {q:?}");
+                worst = worst.max(q.angle_to(w));
+            }
+        }
+        assert!(worst < 1e-12, "worst {worst}");
     }
 
     #[test]
@@ -1487,6 +1618,39 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// The number parser gives exactly `str::parse`'s bits for any decimal: signs, leading zeros,
+        /// up to 30 digits in each part, a missing part, exponents of any sign and size; whatever follows
+        /// the delimiter does not matter.
+        #[test]
+        fn number_parser_is_bit_identical_to_std(
+            sign in proptest::sample::select(vec!["", "-", "+"]),
+            int in "[0-9]{0,30}",
+            frac in proptest::option::of("[0-9]{0,30}"),
+            exp in proptest::option::of(("[eE]", proptest::sample::select(vec!["", "-", "+"]), "[0-9]{1,4}")),
+            after in proptest::sample::select(vec!["", " ", "\t", "\n", "\r\n", " 12.5 -3"]),
+        ) {
+            let mut tok = format!("{sign}{int}");
+            if let Some(f) = &frac {
+                tok.push('.');
+                tok.push_str(f);
+            }
+            if let Some((e, es, ed)) = &exp {
+                tok.push_str(&format!("{e}{es}{ed}"));
+            }
+            let digits = int.len() + frac.as_ref().map_or(0, |f| f.len());
+            proptest::prop_assume!(digits > 0);
+            let want = tok.parse::<f64>().expect("a decimal std parses");
+            let text = format!("{tok}{after}");
+            let (got, end) = parse_f64(text.as_bytes(), 0);
+            proptest::prop_assert_eq!(end, tok.len());
+            proptest::prop_assert_eq!(got.map(f64::to_bits), Some(want.to_bits()), "{}", tok);
+            if want.is_finite() {
+                proptest::prop_assert_eq!(number(tok.as_bytes()).map(f64::to_bits), Ok(want.to_bits()));
+            }
+        }
+    }
+
     #[test]
     fn fast_sin_cos_matches_std() {
         // std's argument deg * pi / 360 carries its own rounding (about 1e-16 of its size), so the bound
@@ -1506,6 +1670,34 @@ mod tests {
         assert_eq!(sin_cos_half_degrees(360.0), (0.0, -1.0));
         let (s, c) = sin_cos_half_degrees(1e300);
         assert!(s.is_finite() && c.is_finite() && (s * s + c * c - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn half_angle_table_matches_std() {
+        let table = HalfAngles::new();
+        let mut worst: f64 = 0.0;
+        let mut x: u64 = 0x9E3779B97F4A7C15;
+        for i in -200_000..=200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            // A regular sweep, and the decimals of motion rows (4 places) from pseudo-random mantissas.
+            for deg in [i as f64 * 0.0137, (x % 7_200_000) as f64 / 1e4 - 360.0] {
+                let (s, c) = table.sin_cos(deg);
+                let h = deg.to_radians() * 0.5;
+                let (s0, c0) = h.sin_cos();
+                worst = worst.max((s - s0).abs().max((c - c0).abs()) / (1.0 + h.abs()));
+            }
+        }
+        assert!(worst < 4e-16, "worst {worst}");
+        for k in -8..=8 {
+            let deg = 180.0 * k as f64;
+            assert_eq!(table.sin_cos(deg), sin_cos_half_degrees(deg), "{deg}");
+        }
+        assert_eq!(table.sin_cos(180.0), (1.0, 0.0));
+        assert_eq!(table.sin_cos(-180.0), (-1.0, 0.0));
+        let (s, c) = table.sin_cos(2e9);
+        assert!((s * s + c * c - 1.0).abs() < 1e-15);
     }
 
     #[test]
