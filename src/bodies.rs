@@ -5,7 +5,7 @@
 //!   joint or end site is a body; its "markers" are its children, expressed relative to the joint and in
 //!   the joint's parent's frame (the child's local translation, animated where the file animates it,
 //!   rotated by the joint's local rotation), so what a segment models is that joint's rotation alone.
-//! - From [`Markers`](crate::take::Markers) ([`marker_bodies`]): a marker set ([`MarkerSet`], JSON; presets
+//! - From [`Markers`] ([`marker_bodies`]): a marker set ([`MarkerSet`], JSON; presets
 //!   in `presets/`), or, without one, automatic grouping of markers whose pairwise distances stay nearly
 //!   constant ([`auto_marker_set`]). Positions are expressed relative to the body's joint centre, found by
 //!   a least-squares sphere fit in a frame attached to the parent body.

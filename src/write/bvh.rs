@@ -1,7 +1,7 @@
 //! BVH writer: a [`Take`] with a [`Skeleton`] out as a `.bvh` file.
 //!
 //! What it gives back: the skeleton in the source's unit (`take.source.metres_per_unit`), each joint's
-//! channel layout as the source had it ([`Joint::channels`]), end sites (`End Site`, or `End <name>` where
+//! channel layout as the source had it ([`Joint::channels`](crate::take::Joint::channels)), end sites (`End Site`, or `End <name>` where
 //! the source named them), and per frame the Euler angles for that joint's rotation order decomposed from
 //! its quaternion, choosing at every frame the solution (of the two families, each shifted by whole turns)
 //! closest to the previous frame's angles, so continuous angle tracks come back continuous rather than

@@ -127,7 +127,7 @@ pub fn write(take: &Take, path: &Path, options: &GltfOptions) -> Result<()> {
     }
 }
 
-/// Writes `take` with `annotation` (or none) to `path`, like [`write`] with `options.annotation` replaced.
+/// Writes `take` with `annotation` (or none) to `path`, like [`write()`] with `options.annotation` replaced.
 pub fn write_annotated(
     take: &Take,
     annotation: Option<&Annotation>,
