@@ -5,36 +5,20 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use mocapseg::Take;
-use mocapseg::take::{EndSite, Format, Joint, Markers, Skeleton, Source, UpAxis};
+use mocapseg::take::{EndSite, Format, Joint, Source};
 use mocapseg::write::gltf::{GltfOptions, to_glb, to_gltf};
 use nalgebra::{UnitQuaternion, Vector3};
 
+#[path = "../tests/support/synthetic.rs"]
+mod synthetic;
+
 fn take(frames: usize, rate: f64) -> Take {
-    Take {
-        frame_rate: rate,
-        frames,
-        first_frame: 1,
-        skeleton: None,
-        markers: None,
-        events: Vec::new(),
-        analog: None,
-        source: Source {
-            format: Format::Bvh,
-            file_name: "bench.bvh".into(),
-            unit: "cm".into(),
-            metres_per_unit: 0.01,
-            unit_origin: "file".into(),
-            up_axis: UpAxis::Y,
-            frame_rate: rate,
-            first_frame: 1,
-            processor: None,
-            software: None,
-            storage: None,
-            point_scale: None,
-        },
-        parameters: Vec::new(),
-        warnings: Vec::new(),
-    }
+    let source = Source {
+        unit: "cm".into(),
+        metres_per_unit: 0.01,
+        ..synthetic::source(Format::Bvh, "bench.bvh", rate)
+    };
+    synthetic::empty_take(source, frames)
 }
 
 fn skeleton_take(joints: usize, frames: usize) -> Take {
@@ -55,40 +39,23 @@ fn skeleton_take(joints: usize, frames: usize) -> Take {
             },
         })
         .collect();
-    let mut translations = Vec::with_capacity(frames * joints);
-    let mut rotations = Vec::with_capacity(frames * joints);
-    for f in 0..frames {
-        let t = f as f64 / 120.0;
-        for (j, joint) in joint_list.iter().enumerate() {
-            let root = if j == 0 { Vector3::new(t.sin(), 0.9, t) } else { Vector3::zeros() };
-            translations.push(joint.offset + root);
-            rotations.push(UnitQuaternion::from_euler_angles(t.sin(), (t + j as f64).cos(), 0.3 * t));
-        }
-    }
     let mut take = take(frames, 120.0);
-    take.skeleton = Some(Skeleton { joints: joint_list, translations, rotations });
+    take.skeleton = Some(synthetic::skeleton(joint_list, frames, |f, j, joint| {
+        let t = f as f64 / 120.0;
+        let root = if j == 0 { Vector3::new(t.sin(), 0.9, t) } else { Vector3::zeros() };
+        (joint.offset + root, UnitQuaternion::from_euler_angles(t.sin(), (t + j as f64).cos(), 0.3 * t))
+    }));
     take
 }
 
 fn marker_take(markers: usize, frames: usize, rate: f64) -> Take {
-    let mut positions = Vec::with_capacity(frames * markers);
-    let mut residuals = Vec::with_capacity(frames * markers);
-    for f in 0..frames {
-        for m in 0..markers {
-            let seen = m < 60 || (m < 120 && (f / 10 + m) % 3 != 0);
-            positions.push(if seen { [m as f32 * 0.01, 1.0, f as f32 * 0.001] } else { [f32::NAN; 3] });
-            residuals.push(if seen { 1.0 } else { -1.0 });
-        }
-    }
     let mut take = take(frames, rate);
     take.source.format = Format::C3d;
-    take.markers = Some(Markers {
-        labels: (0..markers).map(|m| format!("A22:M{m}")).collect(),
-        descriptions: vec![String::new(); markers],
-        positions,
-        residuals,
-        camera_masks: vec![0; frames * markers],
-    });
+    let labels = (0..markers).map(|m| format!("A22:M{m}")).collect();
+    take.markers = Some(synthetic::markers(labels, frames, |f, m| {
+        let seen = m < 60 || (m < 120 && (f / 10 + m) % 3 != 0);
+        seen.then_some(([m as f32 * 0.01, 1.0, f as f32 * 0.001], 1.0))
+    }));
     take
 }
 

@@ -5,74 +5,44 @@
 
 use std::time::Instant;
 
-use mocapseg::Take;
-use mocapseg::take::{Format, Joint, Markers, Skeleton, Source, UpAxis};
+use mocapseg::take::{Format, Joint, Source};
 use mocapseg::write::usd::{self, UsdOptions};
 use nalgebra::{UnitQuaternion, Vector3};
+
+#[path = "../tests/support/synthetic.rs"]
+mod synthetic;
 
 fn main() {
     let arg =
         |i: usize, default: usize| std::env::args().nth(i).and_then(|a| a.parse().ok()).unwrap_or(default);
     let (frames, joints, markers) = (arg(1, 5000), arg(2, 31), arg(3, 171));
     let joint_list: Vec<Joint> = (0..joints)
-        .map(|j| Joint {
-            name: format!("mixamorig:Joint{j}"),
-            parent: if j == 0 { None } else { Some((j - 1) / 2) },
-            offset: Vector3::new(0.01 * j as f64, 0.1, -0.02),
-            channels: vec![],
-            end_sites: vec![],
+        .map(|j| {
+            let parent = if j == 0 { None } else { Some((j - 1) / 2) };
+            synthetic::joint(&format!("mixamorig:Joint{j}"), parent, [0.01 * j as f64, 0.1, -0.02], &[])
         })
         .collect();
-    let mut translations = Vec::with_capacity(frames * joints);
-    let mut rotations = Vec::with_capacity(frames * joints);
-    for f in 0..frames {
-        for (j, joint) in joint_list.iter().enumerate() {
-            let t = f as f64 * 0.01 + j as f64;
-            translations.push(joint.offset + Vector3::new(t.sin() * 0.1, 0.0, t.cos() * 0.1));
-            rotations.push(UnitQuaternion::from_euler_angles(t.sin(), 0.5 * t.cos(), 0.3 * t));
-        }
-    }
-    let mut positions = Vec::with_capacity(frames * markers);
-    let mut residuals = Vec::with_capacity(frames * markers);
-    for f in 0..frames {
-        for k in 0..markers {
-            let gap = k % 4 == 3 || (f / 50 + k) % 9 == 0;
-            let t = f as f32 * 0.01 + k as f32;
-            positions.push(if gap { [f32::NAN; 3] } else { [t.sin(), 1.0 + t.cos(), 0.001 * t] });
-            residuals.push(if gap { -1.0 } else { 0.4 });
-        }
-    }
-    let take = Take {
-        frame_rate: 1000.0,
-        frames,
-        first_frame: 1,
-        skeleton: Some(Skeleton { joints: joint_list, translations, rotations }),
-        markers: Some(Markers {
-            labels: (0..markers).map(|k| format!("M{k}")).collect(),
-            descriptions: vec![String::new(); markers],
-            positions,
-            residuals,
-            camera_masks: vec![0; frames * markers],
-        }),
-        events: vec![],
-        analog: None,
-        source: Source {
-            format: Format::Bvh,
-            file_name: "speed.bvh".into(),
-            unit: "cm".into(),
-            metres_per_unit: 0.01,
-            unit_origin: "file".into(),
-            up_axis: UpAxis::Y,
-            frame_rate: 1000.0,
-            first_frame: 1,
-            processor: None,
-            software: None,
-            storage: None,
-            point_scale: None,
-        },
-        parameters: vec![],
-        warnings: vec![],
+    let skeleton = synthetic::skeleton(joint_list, frames, |f, j, joint| {
+        let t = f as f64 * 0.01 + j as f64;
+        (
+            joint.offset + Vector3::new(t.sin() * 0.1, 0.0, t.cos() * 0.1),
+            UnitQuaternion::from_euler_angles(t.sin(), 0.5 * t.cos(), 0.3 * t),
+        )
+    });
+    let labels = (0..markers).map(|k| format!("M{k}")).collect();
+    let markers_block = synthetic::markers(labels, frames, |f, k| {
+        let gap = k % 4 == 3 || (f / 50 + k) % 9 == 0;
+        let t = f as f32 * 0.01 + k as f32;
+        (!gap).then(|| ([t.sin(), 1.0 + t.cos(), 0.001 * t], 0.4))
+    });
+    let source = Source {
+        unit: "cm".into(),
+        metres_per_unit: 0.01,
+        ..synthetic::source(Format::Bvh, "speed.bvh", 1000.0)
     };
+    let mut take = synthetic::empty_take(source, frames);
+    take.skeleton = Some(skeleton);
+    take.markers = Some(markers_block);
     let options = UsdOptions::default();
     let mut skeleton_only = take.clone();
     skeleton_only.markers = None;

@@ -10,6 +10,8 @@
 
 #[path = "support/positions.rs"]
 mod positions;
+#[path = "support/synthetic.rs"]
+mod synthetic;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -19,7 +21,7 @@ use mocapseg::Take;
 use mocapseg::annotation::{
     Annotation, BodyAnnotation, EpisodeAnnotation, SegmentAnnotation, SequenceAnnotation, Settings, VERSION,
 };
-use mocapseg::take::{Format, Joint, Markers, Skeleton, Source, UpAxis};
+use mocapseg::take::{Format, Joint};
 use mocapseg::write::{WriteOptions, write_any};
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -160,25 +162,8 @@ fn annotation(take: &Take, bodies: Vec<BodyAnnotation>, whole: bool) -> Annotati
     }
 }
 
-fn source(name: &str, format: Format, rate: f64) -> Source {
-    Source {
-        format,
-        file_name: name.into(),
-        unit: "m".into(),
-        metres_per_unit: 1.0,
-        unit_origin: "file".into(),
-        up_axis: UpAxis::Y,
-        frame_rate: rate,
-        first_frame: 1,
-        processor: None,
-        software: None,
-        storage: None,
-        point_scale: None,
-    }
-}
-
 fn joint(name: &str, parent: Option<usize>, offset: [f64; 3]) -> Joint {
-    Joint { name: name.into(), parent, offset: offset.into(), channels: vec![], end_sites: vec![] }
+    synthetic::joint(name, parent, offset, &[])
 }
 
 /// A take with a skeleton (awkward names) and markers (with gaps), both moving.
@@ -190,57 +175,25 @@ fn synthetic(frames: usize) -> Take {
         joint("jointNames", Some(0), [0.0, 0.3, 0.0]),
         joint("Schädel", Some(3), [0.0, 0.2, 0.0]),
     ];
-    let mut translations = Vec::new();
-    let mut rotations = Vec::new();
-    for f in 0..frames {
+    let skeleton = synthetic::skeleton(joints, frames, |f, j, jt| {
         let t = f as f64 * 0.04;
-        for (j, jt) in joints.iter().enumerate() {
-            let mut o = jt.offset;
-            if j == 0 {
-                o += Vector3::new(0.5 * t.sin(), 0.02 * t.cos(), 0.2 * t);
-            }
-            translations.push(o);
-            rotations.push(UnitQuaternion::from_euler_angles(
-                0.3 * (t + j as f64).sin(),
-                0.5 * t,
-                -0.2 * j as f64,
-            ));
+        let mut o = jt.offset;
+        if j == 0 {
+            o += Vector3::new(0.5 * t.sin(), 0.02 * t.cos(), 0.2 * t);
         }
-    }
-    let count = 6;
-    let mut positions = Vec::new();
-    let mut residuals = Vec::new();
-    for f in 0..frames {
-        for k in 0..count {
-            let t = f as f32 * 0.03 + k as f32;
-            if k == 2 && (10..14).contains(&f) {
-                positions.push([f32::NAN; 3]);
-                residuals.push(-1.0);
-            } else {
-                positions.push([t.sin(), 1.0 + 0.1 * t.cos(), 0.01 * k as f32]);
-                residuals.push(0.5);
-            }
-        }
-    }
+        (o, UnitQuaternion::from_euler_angles(0.3 * (t + j as f64).sin(), 0.5 * t, -0.2 * j as f64))
+    });
     let labels = ["A22:LASI \"x\"", "RASI", "LASI", "RASI", "C7", "T10"];
-    Take {
-        frame_rate: 100.0,
-        frames,
-        first_frame: 1,
-        skeleton: Some(Skeleton { joints, translations, rotations }),
-        markers: Some(Markers {
-            labels: labels.iter().map(|s| s.to_string()).collect(),
-            descriptions: vec![String::new(); count],
-            positions,
-            residuals,
-            camera_masks: vec![0; frames * count],
-        }),
-        events: vec![],
-        analog: None,
-        source: source("both: annotated.bvh", Format::Bvh, 100.0),
-        parameters: vec![],
-        warnings: vec![],
-    }
+    let markers = synthetic::markers(labels.iter().map(|s| s.to_string()).collect(), frames, |f, k| {
+        let t = f as f32 * 0.03 + k as f32;
+        let gap = k == 2 && (10..14).contains(&f);
+        (!gap).then(|| ([t.sin(), 1.0 + 0.1 * t.cos(), 0.01 * k as f32], 0.5))
+    });
+    let mut take =
+        synthetic::empty_take(synthetic::source(Format::Bvh, "both: annotated.bvh", 100.0), frames);
+    take.skeleton = Some(skeleton);
+    take.markers = Some(markers);
+    take
 }
 
 /// Bodies on the skeleton (joint names, duplicate and reserved names) and on the markers (labels, one

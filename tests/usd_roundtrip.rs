@@ -6,85 +6,50 @@
 
 #[path = "support/positions.rs"]
 mod positions;
+#[path = "support/synthetic.rs"]
+mod synthetic;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use mocapseg::Take;
-use mocapseg::take::{EndSite, Format, Joint, Markers, Skeleton, Source, UpAxis};
+use mocapseg::take::{Format, Joint, Markers, Skeleton, Source};
 use mocapseg::write::usd::{self, UsdOptions};
 use nalgebra::{UnitQuaternion, Vector3};
+use synthetic::joint;
 
 fn source(name: &str, format: Format) -> Source {
     Source {
-        format,
-        file_name: name.into(),
         unit: "cm".into(),
         metres_per_unit: 0.01,
-        unit_origin: "file".into(),
-        up_axis: UpAxis::Y,
-        frame_rate: 120.0,
-        first_frame: 1,
-        processor: None,
         software: Some("synthetic \"quoted\"\nline".into()),
-        storage: None,
-        point_scale: None,
+        ..synthetic::source(format, name, 120.0)
     }
 }
 
 fn empty_take(name: &str, frames: usize, rate: f64) -> Take {
-    Take {
-        frame_rate: rate,
-        frames,
-        first_frame: 1,
-        skeleton: None,
-        markers: None,
-        events: vec![],
-        analog: None,
-        source: source(name, Format::Bvh),
-        parameters: vec![],
-        warnings: vec![],
-    }
-}
-
-fn joint(name: &str, parent: Option<usize>, offset: [f64; 3], end_sites: &[(&str, [f64; 3])]) -> Joint {
-    Joint {
-        name: name.into(),
-        parent,
-        offset: offset.into(),
-        channels: vec![],
-        end_sites: end_sites
-            .iter()
-            .map(|(n, o)| EndSite { name: n.to_string(), offset: (*o).into(), named: true })
-            .collect(),
-    }
+    Take { frame_rate: rate, ..synthetic::empty_take(source(name, Format::Bvh), frames) }
 }
 
 /// Animates every joint: a different rotation on each joint at each frame, the root and one non-root
 /// joint translating.
 fn animate(joints: Vec<Joint>, frames: usize) -> Skeleton {
-    let n = joints.len();
-    let mut translations = Vec::with_capacity(frames * n);
-    let mut rotations = Vec::with_capacity(frames * n);
-    for f in 0..frames {
+    synthetic::skeleton(joints, frames, |f, j, joint| {
         let t = f as f64 * 0.05;
-        for (j, joint) in joints.iter().enumerate() {
-            let k = j as f64 + 1.0;
-            let mut offset = joint.offset;
-            if j == 0 {
-                offset += Vector3::new(0.8 * t.sin(), 0.05 * (3.0 * t).cos(), 0.3 * t);
-            } else if j % 3 == 2 {
-                offset += Vector3::new(0.02 * (t * k).sin(), 0.01 * t, -0.015 * (t + k).cos());
-            }
-            translations.push(offset);
-            rotations.push(UnitQuaternion::from_euler_angles(
-                0.7 * (t + 0.3 * k).sin() + 0.1 * k,
-                1.1 * (0.7 * t * k).cos(),
-                -0.9 * (1.3 * t + k).sin(),
-            ));
+        let k = j as f64 + 1.0;
+        let mut offset = joint.offset;
+        if j == 0 {
+            offset += Vector3::new(0.8 * t.sin(), 0.05 * (3.0 * t).cos(), 0.3 * t);
+        } else if j % 3 == 2 {
+            offset += Vector3::new(0.02 * (t * k).sin(), 0.01 * t, -0.015 * (t + k).cos());
         }
-    }
-    Skeleton { joints, translations, rotations }
+        let rotation = UnitQuaternion::from_euler_angles(
+            0.7 * (t + 0.3 * k).sin() + 0.1 * k,
+            1.1 * (0.7 * t * k).cos(),
+            -0.9 * (1.3 * t + k).sin(),
+        );
+        (offset, rotation)
+    })
 }
 
 /// Names that must be made into unique, valid path elements.
@@ -111,37 +76,28 @@ fn awkward_skeleton(frames: usize) -> Skeleton {
 /// Markers with gaps at the start, in the middle and at the end, a never-valid marker, and a NaN
 /// position marked valid (treated as a gap).
 fn markers(frames: usize, count: usize) -> Markers {
-    let mut positions = Vec::with_capacity(frames * count);
-    let mut residuals = Vec::with_capacity(frames * count);
-    for f in 0..frames {
-        for k in 0..count {
-            let gap = match k % 5 {
-                0 => f < 3,
-                1 => (frames / 3..frames / 3 + 4).contains(&f),
-                2 => f + 2 >= frames,
-                3 => true,
-                _ => false,
-            };
-            let t = f as f32 * 0.02 + k as f32;
-            let p = [0.5 * t.sin() + k as f32 * 0.01, 1.0 + 0.2 * t.cos(), -0.3 * t + 1234.5];
-            if gap {
-                positions.push([f32::NAN; 3]);
-                residuals.push(-1.0);
-            } else if k == 4 && f == frames / 2 {
-                positions.push([f32::NAN, 0.0, 0.0]);
-                residuals.push(0.0);
-            } else {
-                positions.push(p);
-                residuals.push(0.5);
-            }
+    let labels = (0..count).map(|k| if k == 1 { "A22:LASI \"x\"".into() } else { format!("M{k}") }).collect();
+    let markers = synthetic::markers(labels, frames, |f, k| {
+        let gap = match k % 5 {
+            0 => f < 3,
+            1 => (frames / 3..frames / 3 + 4).contains(&f),
+            2 => f + 2 >= frames,
+            3 => true,
+            _ => false,
+        };
+        let t = f as f32 * 0.02 + k as f32;
+        let p = [0.5 * t.sin() + k as f32 * 0.01, 1.0 + 0.2 * t.cos(), -0.3 * t + 1234.5];
+        if gap {
+            None
+        } else if k == 4 && f == frames / 2 {
+            Some(([f32::NAN, 0.0, 0.0], 0.0))
+        } else {
+            Some((p, 0.5))
         }
-    }
+    });
     Markers {
-        labels: (0..count).map(|k| if k == 1 { "A22:LASI \"x\"".into() } else { format!("M{k}") }).collect(),
         descriptions: (0..count).map(|k| if k == 2 { "left\tknee".into() } else { String::new() }).collect(),
-        positions,
-        residuals,
-        camera_masks: vec![0; frames * count],
+        ..markers
     }
 }
 
