@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test and check: the one command the README gives, and what .ci/run calls.
 #   1. installs the pinned check tools (scripts/setup.sh: .venv, node_modules)
-#   2. cargo fmt --check, cargo clippy -D warnings
+#   2. cargo fmt --check, cargo clippy -D warnings, cargo doc with rustdoc -D warnings (every doc link resolves)
 #   3. cargo test (unit, whole-file, malformed corpora, round trips, oracle comparisons)
 #   4. the corpus checks: every real file converted and validated (scripts/check_corpus.sh)
 #   5. real Blender (bpy 5.0.1) importing annotated exports (scripts/check_blender.sh)
@@ -23,6 +23,9 @@ cargo fmt --all -- --check; ok
 
 stage "cargo clippy --all-targets -- -D warnings"
 cargo clippy --all-targets --quiet -- -D warnings; ok
+
+stage "cargo doc --no-deps --lib (rustdoc -D warnings)"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --lib --quiet; ok
 
 stage "cargo build --release"
 cargo build --release --quiet; ok
