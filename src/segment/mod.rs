@@ -3,7 +3,7 @@
 //!
 //! Cost models and solvers are independent, as the seed says ("general, independent of specific dynamic
 //! models"): a [`cost::Cost`] answers the error of fitting frames `[a, b)` of one body; a solver in
-//! [`solve`] finds the optimal key frames for any cost.
+//! [`mod@solve`] finds the optimal key frames for any cost.
 //! - models: [`linear::Linear`] (Fig. 2), [`newton::Newton`] (eq. 6–7, fast O(1)-per-edge formulation) and
 //!   [`newton::NewtonDirect`] (the direct per-segment fit, for tests and comparison), [`signal::L2`],
 //!   [`signal::Poly`] for any signal ([`signal_io`] reads CSV and NPY);

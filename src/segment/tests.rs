@@ -671,8 +671,10 @@ fn pruned_solvers_give_the_unpruned_answers() {
             let whole = cost.error(0, n).max(1e-12);
             for frac in [1e-4, 1e-2, 0.2] {
                 let pen = frac * whole;
-                let (a, b) =
-                    (solve::penalised_dp(&cost, pen, cons).unwrap(), solve::penalised_dp(&plain, pen, cons).unwrap());
+                let (a, b) = (
+                    solve::penalised_dp(&cost, pen, cons).unwrap(),
+                    solve::penalised_dp(&plain, pen, cons).unwrap(),
+                );
                 assert_eq!(a.bounds, b.bounds, "body {bi} {cons:?} pen={pen}");
                 let d = (frac * whole / 20.0).sqrt();
                 let (a, b) = (solve::linf_dp(&cost, d, cons), solve::linf_dp(&plain, d, cons));
