@@ -535,11 +535,13 @@ pub struct Newton {
     m: usize,
     acc: Vec<Acc>,
     phi: Vec<V3>,
-    /// `w = n + 1`; `cols[(i * FIELDS + field) * w + f]`: the prefix sums of `acc` again, field-major per
-    /// marker, for the lane batches of [`lanes`].
+    /// `w = n + 1`; `cols`: the prefix sums of `acc` again for the lane batches of [`lanes`], per marker
+    /// in blocks of `LANES` boundaries, each block holding all fields (`lanes::slot`), so that a batch
+    /// reads one contiguous run; `blocks` per marker, one spare.
     w: usize,
+    blocks: usize,
     cols: Vec<f64>,
-    /// Per segment length `len` (no gap), at `k * w + (n - len)`: the centred time moments `C11, C12, C22`,
+    /// Per segment length `len` (no gap), at `k * (w + LANES) + (n - len)` (zeros past `n`): the centred time moments `C11, C12, C22`,
     /// `Σt, Σt²` and `1/len` (k = 0..6), so that a lane batch, whose lengths fall as `a` rises, reads
     /// them as contiguous runs.
     times: Vec<f64>,
@@ -614,11 +616,12 @@ impl Newton {
             }
         }
         let w = n + 1;
-        let mut cols = vec![0.0; m * lanes::FIELDS * w];
+        let blocks = w.div_ceil(lanes::LANES) + 1;
+        let mut cols = vec![0.0; m * blocks * lanes::FIELDS * lanes::LANES];
         for f in 0..=n {
             for i in 0..m {
                 let s = &acc[f * m + i];
-                let mut put = |field: usize, v: f64| cols[(i * lanes::FIELDS + field) * w + f] = v;
+                let mut put = |field: usize, v: f64| cols[lanes::slot(blocks, i, field, f)] = v;
                 put(lanes::F_CNT, s.t[0] as f64);
                 for k in 0..3 {
                     put(lanes::F_Q + k, s.q[k]);
@@ -636,7 +639,8 @@ impl Newton {
                 }
             }
         }
-        let mut times = vec![0.0; 6 * w];
+        let tw = w + lanes::LANES;
+        let mut times = vec![0.0; 6 * tw];
         for len in 1..=n {
             let (s1, s2, s3, s4) =
                 (power_sum(len, 1), power_sum(len, 2), power_sum(len, 3), power_sum(len, 4));
@@ -644,7 +648,7 @@ impl Newton {
             let vals =
                 [s2 - s1 * s1 * inv, (s3 - s1 * s2 * inv) * 0.5, (s4 - s2 * s2 * inv) * 0.25, s1, s2, inv];
             for (k, v) in vals.into_iter().enumerate() {
-                times[k * w + n - len] = v;
+                times[k * tw + n - len] = v;
             }
         }
         let qmin2 = (0..m)
@@ -665,7 +669,7 @@ impl Newton {
                 smallest_eigenvalue_closed_form(&s).max(0.0) * (1.0 + 1e-7) + 1e-9 * size
             })
             .collect();
-        Newton { n, m, acc, phi, w, cols, times, qmin2, plane_max }
+        Newton { n, m, acc, phi, w, blocks, cols, times, qmin2, plane_max }
     }
 
     #[inline]
@@ -810,7 +814,7 @@ impl Newton {
         let cnt = hi.t[0] - lo.t[0];
         if cnt as usize == b - a {
             let j = self.n - (b - a);
-            let t = |k: usize| self.times[k * self.w + j];
+            let t = |k: usize| self.times[k * (self.w + lanes::LANES) + j];
             return (t(0), t(1), t(2), t(3), t(4), t(5));
         }
         let mut raw = [0i128; 5];

@@ -2,11 +2,13 @@
 //! `b`, `LANES` start boundaries at a time, in straight-line lane arithmetic that the compiler turns into
 //! SIMD. Each lane performs exactly the floating-point operations of the scalar [`Newton::marker`], in
 //! the same order, so a column is bit-identical to calling [`Cost::error`] edge by edge (a test holds it
-//! to that). Lanes that need one of the scalar path's rare branches (a gap inside the segment, a nearly
-//! double smallest eigenvalue, a degenerate plane normal) are recomputed by the scalar path itself.
+//! to that). A gap inside a segment only swaps in that lane's exact integer time moments; lanes that
+//! need one of the scalar path's rare branches (a nearly double smallest eigenvalue, a degenerate plane
+//! normal) are recomputed by the scalar path itself.
 //!
-//! The prefix sums live in a field-major table per marker (`field × boundary`), so a lane batch loads
-//! each field as one contiguous run.
+//! The prefix sums live per marker in blocks of `LANES` boundaries holding every field ([`slot`]);
+//! batches start on block boundaries, so each loads one contiguous run, and the lanes of a batch that
+//! fall outside the column are computed and dropped.
 
 use super::{Newton, V3, angle_residual, shared_fit};
 
@@ -26,6 +28,12 @@ pub(super) const F_Q4: usize = 25; // 15
 /// Φ at frame f itself (not a prefix sum), for the net rotation.
 pub(super) const F_PHI_AT: usize = 40; // 3
 pub(super) const FIELDS: usize = 43;
+
+/// Where field `field` of marker `i` at boundary `f` lives in the blocked prefix table.
+#[inline(always)]
+pub(super) fn slot(blocks: usize, i: usize, field: usize, f: usize) -> usize {
+    ((i * blocks + f / LANES) * FIELDS + field) * LANES + f % LANES
+}
 
 /// One marker's quantities for a batch of edges (what the scalar `FastMarker` holds, per lane).
 #[derive(Clone, Copy)]
@@ -55,10 +63,10 @@ fn splat(v: f64) -> L {
 }
 
 impl Newton {
-    /// The table row of `field` for marker `i`, starting at boundary `a0` (LANES values).
+    /// `field` of marker `i` at the LANES boundaries from `a0`, a multiple of LANES (one block's run).
     #[inline(always)]
     fn load(&self, i: usize, field: usize, a0: usize) -> L {
-        let base = (i * FIELDS + field) * self.w + a0;
+        let base = slot(self.blocks, i, field, a0);
         let mut out = [0.0; LANES];
         out.copy_from_slice(&self.cols[base..base + LANES]);
         out
@@ -66,7 +74,7 @@ impl Newton {
 
     #[inline(always)]
     fn at(&self, i: usize, field: usize, f: usize) -> f64 {
-        self.cols[(i * FIELDS + field) * self.w + f]
+        self.cols[slot(self.blocks, i, field, f)]
     }
 
     /// Net rotation `h` (sum over markers of `Φ(b-1) - Φ(a)`) per lane.
@@ -85,9 +93,18 @@ impl Newton {
         h
     }
 
-    /// Marker `i` on the edges `[a0 + l, b)`, l < LANES (all `a0 + l < b`).
+    /// Marker `i` on the edges `[a0 + l, b)`, l < LANES, for the lanes marked valid (`a0 + l < b`; the
+    /// others compute garbage that is never used).
     #[inline(always)]
-    fn marker_lanes(&self, a0: usize, b: usize, i: usize, h: &[L; 3], out: &mut MarkerLanes) {
+    fn marker_lanes(
+        &self,
+        a0: usize,
+        b: usize,
+        i: usize,
+        h: &[L; 3],
+        valid: &[bool; LANES],
+        out: &mut MarkerLanes,
+    ) {
         let hi = |f: usize| self.at(i, f, b);
         let cnt = {
             let lo = self.load(i, F_CNT, a0);
@@ -98,20 +115,34 @@ impl Newton {
             }
             c
         };
-        // Lanes the straight-line path cannot take: a gap in the segment, or no sample at all.
+        // Lanes the straight-line path cannot take: no sample at all (the marker is absent there).
         let mut scalar = [false; LANES];
-        for (l, sc) in scalar.iter_mut().enumerate() {
-            *sc = cnt[l] != (b - a0 - l) as f64;
+        let mut gap = false;
+        let mut len = [0.0; LANES];
+        for l in 0..LANES {
+            len[l] = b as f64 - (a0 + l) as f64;
+            scalar[l] = valid[l] && cnt[l] == 0.0;
+            gap |= valid[l] && cnt[l] != len[l];
         }
         // Time moments, no gap (tabulated per length; lengths fall as the lane rises).
-        let j0 = self.n - (b - a0);
+        // Lanes past `b` read the zero padding (their length is not positive).
+        let j0 = self.n + a0 - b;
         let tload = |k: usize| -> L {
-            let base = k * self.w + j0;
+            let base = k * (self.w + LANES) + j0;
             let mut out = [0.0; LANES];
             out.copy_from_slice(&self.times[base..base + LANES]);
             out
         };
-        let (c11, c12, c22, t1, t2, inv) = (tload(0), tload(1), tload(2), tload(3), tload(4), tload(5));
+        let (mut c11, mut c12, mut c22, mut t1, mut t2, mut inv) =
+            (tload(0), tload(1), tload(2), tload(3), tload(4), tload(5));
+        if gap {
+            // A gap inside: the exact integer moments of the valid frames, as the scalar path takes them.
+            for l in 0..LANES {
+                if valid[l] && cnt[l] != len[l] && cnt[l] > 0.0 {
+                    (c11[l], c12[l], c22[l], t1[l], t2[l], inv[l]) = self.time_moments(a0 + l, b, i);
+                }
+            }
+        }
         let mut af = [0.0; LANES];
         for (l, v) in af.iter_mut().enumerate() {
             *v = (a0 + l) as f64;
@@ -269,7 +300,7 @@ impl Newton {
         }
         // The scalar path for the lanes that need it (bit-identical by construction: it is the reference).
         for l in 0..LANES {
-            if scalar[l] {
+            if scalar[l] && valid[l] {
                 let a = a0 + l;
                 let hv: V3 = [h[0][l], h[1][l], h[2][l]];
                 match self.marker(a, b, i, hv) {
@@ -288,14 +319,22 @@ impl Newton {
         }
     }
 
-    /// Sum and L∞ error of the edges `[a0 + l, b)` for l < LANES (requires `a0 + LANES <= b`).
+    /// Sum and L∞ error of the edges `[a0 + l, b)` for the valid lanes (`a0` a multiple of LANES).
     #[inline(always)]
-    fn batch(&self, a0: usize, b: usize, scratch: &mut Vec<MarkerLanes>, sum: &mut L, linf: &mut L) {
+    fn batch(
+        &self,
+        a0: usize,
+        b: usize,
+        valid: &[bool; LANES],
+        scratch: &mut Vec<MarkerLanes>,
+        sum: &mut L,
+        linf: &mut L,
+    ) {
         let h = self.h_lanes(a0, b);
         scratch.resize(self.m, MarkerLanes::default());
         let mut acc = [[0.0; LANES]; 5];
         for (i, ml) in scratch.iter_mut().enumerate() {
-            self.marker_lanes(a0, b, i, &h, ml);
+            self.marker_lanes(a0, b, i, &h, valid, ml);
             for k in 0..5 {
                 for l in 0..LANES {
                     if ml.present[l] {
@@ -345,23 +384,26 @@ impl Newton {
     #[inline(always)]
     fn column_lanes(&self, b: usize, lo: usize, sum: &mut [f64], mut linf: Option<&mut [f64]>) {
         let count = sum.len();
-        let mut scratch = Vec::with_capacity(self.m);
-        let mut j = 0;
-        while j + LANES <= count {
-            let (mut s, mut x) = ([0.0; LANES], [0.0; LANES]);
-            self.batch(lo + j, b, &mut scratch, &mut s, &mut x);
-            sum[j..j + LANES].copy_from_slice(&s);
-            if let Some(li) = linf.as_deref_mut() {
-                li[j..j + LANES].copy_from_slice(&x);
-            }
-            j += LANES;
+        if count == 0 {
+            return;
         }
-        for jj in j..count {
-            let (e, x) = crate::segment::cost::Cost::error_both(self, lo + jj, b);
-            sum[jj] = e;
-            if let Some(li) = linf.as_deref_mut() {
-                li[jj] = x;
+        let hi = lo + count - 1;
+        let mut scratch = Vec::with_capacity(self.m);
+        // Batches start on block boundaries; lanes outside lo..=hi are computed and dropped.
+        let mut a0 = lo - lo % LANES;
+        while a0 <= hi {
+            let valid: [bool; LANES] = std::array::from_fn(|l| a0 + l >= lo && a0 + l <= hi);
+            let (mut s, mut x) = ([0.0; LANES], [0.0; LANES]);
+            self.batch(a0, b, &valid, &mut scratch, &mut s, &mut x);
+            for l in 0..LANES {
+                if valid[l] {
+                    sum[a0 + l - lo] = s[l];
+                    if let Some(li) = linf.as_deref_mut() {
+                        li[a0 + l - lo] = x[l];
+                    }
+                }
             }
+            a0 += LANES;
         }
     }
 }
