@@ -533,7 +533,8 @@ fn quartic_terms(m4: &[f64; 15], u: V3) -> (f64, f64, f64) {
 pub struct Newton {
     n: usize,
     m: usize,
-    acc: Vec<Acc>,
+    /// Per marker with a gap: the exact `Σ n^k` (k = 0..5) over valid frames, per boundary.
+    tsum: Vec<Option<Vec<[i128; 5]>>>,
     phi: Vec<V3>,
     /// `w = n + 1`; `cols`: the prefix sums of `acc` again for the lane batches of [`lanes`], per marker
     /// in blocks of `LANES` boundaries, each block holding all fields (`lanes::slot`), so that a batch
@@ -589,19 +590,29 @@ impl Newton {
         let t = &moving_markers(t);
         let (n, m) = (t.frames, t.markers);
         let phi = cumulative_rotation(t);
-        let mut acc = vec![Acc::default(); (n + 1) * m];
-        for f in 0..n {
+        let w = n + 1;
+        let blocks = w.div_ceil(lanes::LANES) + 1;
+        let mut cols = vec![0.0; m * blocks * lanes::FIELDS * lanes::LANES];
+        // Exact integer time sums are kept only for markers with a gap (without one, every segment
+        // takes the closed forms).
+        let gappy: Vec<bool> = (0..m).map(|i| (0..n).any(|f| t.get(f, i).is_none())).collect();
+        let mut tsum: Vec<Option<Vec<[i128; 5]>>> =
+            gappy.iter().map(|&g| g.then(|| vec![[0i128; 5]; w])).collect();
+        let mut cur = vec![Acc::default(); m];
+        for f in 0..=n {
             for i in 0..m {
-                let mut s = acc[f * m + i];
-                if let Some(q) = t.get(f, i) {
-                    let fi = f as i128;
+                let s = &mut cur[i];
+                if f > 0
+                    && let Some(q) = t.get(f - 1, i)
+                {
+                    let fi = (f - 1) as i128;
                     let mut pw = 1i128;
                     for k in 0..5 {
                         s.t[k] += pw;
                         pw *= fi;
                     }
-                    let p = phi[f * m + i];
-                    let nf = f as f64;
+                    let p = phi[(f - 1) * m + i];
+                    let nf = (f - 1) as f64;
                     v_add(&mut s.q, q);
                     sym_add(&mut s.qq, sym_outer(q, q));
                     v_add(&mut s.phi, p);
@@ -612,15 +623,10 @@ impl Newton {
                         s.q4[k] += mono(q, *e);
                     }
                 }
-                acc[(f + 1) * m + i] = s;
-            }
-        }
-        let w = n + 1;
-        let blocks = w.div_ceil(lanes::LANES) + 1;
-        let mut cols = vec![0.0; m * blocks * lanes::FIELDS * lanes::LANES];
-        for f in 0..=n {
-            for i in 0..m {
-                let s = &acc[f * m + i];
+                if let Some(ts) = tsum[i].as_mut() {
+                    ts[f] = s.t;
+                }
+                let s = &cur[i];
                 let mut put = |field: usize, v: f64| cols[lanes::slot(blocks, i, field, f)] = v;
                 put(lanes::F_CNT, s.t[0] as f64);
                 for k in 0..3 {
@@ -657,7 +663,7 @@ impl Newton {
             .collect();
         let plane_max = (0..m)
             .map(|i| {
-                let (lo, hi) = (&acc[i], &acc[n * m + i]);
+                let (lo, hi) = (&Acc::default(), &cur[i]);
                 let cnt = (hi.t[0] - lo.t[0]) as f64;
                 if cnt == 0.0 {
                     return 0.0;
@@ -669,12 +675,37 @@ impl Newton {
                 smallest_eigenvalue_closed_form(&s).max(0.0) * (1.0 + 1e-7) + 1e-9 * size
             })
             .collect();
-        Newton { n, m, acc, phi, w, blocks, cols, times, qmin2, plane_max }
+        Newton { n, m, tsum, phi, w, blocks, cols, times, qmin2, plane_max }
+    }
+
+    /// Marker `i`'s prefix sums at boundary `f`, read back from the blocked table (the same numbers the
+    /// lanes read); the integer time sums beyond the count only for a marker with a gap.
+    fn pref(&self, i: usize, f: usize) -> Acc {
+        let v = |field: usize| self.at(i, field, f);
+        let mut s = Acc::default();
+        match self.tsum[i].as_ref() {
+            Some(ts) => s.t = ts[f],
+            None => s.t[0] = f as i128,
+        }
+        for k in 0..3 {
+            s.q[k] = v(lanes::F_Q + k);
+            s.phi[k] = v(lanes::F_PHI + k);
+            s.nphi[k] = v(lanes::F_NPHI + k);
+            s.n2phi[k] = v(lanes::F_N2PHI + k);
+        }
+        for k in 0..6 {
+            s.qq[k] = v(lanes::F_QQ + k);
+            s.pp[k] = v(lanes::F_PP + k);
+        }
+        for k in 0..15 {
+            s.q4[k] = v(lanes::F_Q4 + k);
+        }
+        s
     }
 
     #[inline]
     fn marker(&self, a: usize, b: usize, i: usize, h: V3) -> Option<FastMarker> {
-        let (lo, hi) = (&self.acc[a * self.m + i], &self.acc[b * self.m + i]);
+        let (lo, hi) = (&self.pref(i, a), &self.pref(i, b));
         let cnt = hi.t[0] - lo.t[0];
         if cnt == 0 {
             return None;
@@ -747,7 +778,7 @@ impl Newton {
     /// least-squares residual never falls when the data grow), so for each `β` the bound never
     /// decreases as the segment grows, and neither does the best over the `β` tried.
     fn marker_lower_bound(&self, a: usize, b: usize, i: usize) -> Option<f64> {
-        let (lo, hi) = (&self.acc[a * self.m + i], &self.acc[b * self.m + i]);
+        let (lo, hi) = (&self.pref(i, a), &self.pref(i, b));
         let cnt = hi.t[0] - lo.t[0];
         if cnt <= 0 {
             return None;
@@ -810,7 +841,7 @@ impl Newton {
 
     /// `(C11, C12, C22, Σt, Σt², 1/L)` of marker `i`'s valid frames in `[a, b)` (`t = n - a`).
     fn time_moments(&self, a: usize, b: usize, i: usize) -> (f64, f64, f64, f64, f64, f64) {
-        let (lo, hi) = (&self.acc[a * self.m + i], &self.acc[b * self.m + i]);
+        let (lo, hi) = (&self.pref(i, a), &self.pref(i, b));
         let cnt = hi.t[0] - lo.t[0];
         if cnt as usize == b - a {
             let j = self.n - (b - a);

@@ -73,7 +73,7 @@ impl Newton {
     }
 
     #[inline(always)]
-    fn at(&self, i: usize, field: usize, f: usize) -> f64 {
+    pub(super) fn at(&self, i: usize, field: usize, f: usize) -> f64 {
         self.cols[slot(self.blocks, i, field, f)]
     }
 
