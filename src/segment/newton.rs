@@ -573,6 +573,18 @@ fn v_add(a: &mut V3, b: V3) {
     }
 }
 
+/// A marker's prefix sums at both ends of a segment `[a, b)`, its time moments
+/// `(C11, C12, C22, Σt, Σt², 1/L)`, and `Σq`, `ΣΦ`, `Σ tΦ`, `Σ t²Φ` (`t = n - a`).
+struct SegSums {
+    lo: Acc,
+    hi: Acc,
+    times: (f64, f64, f64, f64, f64, f64),
+    q: V3,
+    sphi: V3,
+    stphi: V3,
+    st2phi: V3,
+}
+
 /// Per-marker quantities of one segment in the fast model.
 struct FastMarker {
     /// Out-of-plane plus radial error.
@@ -703,14 +715,14 @@ impl Newton {
         s
     }
 
-    #[inline]
-    fn marker(&self, a: usize, b: usize, i: usize, h: V3) -> Option<FastMarker> {
-        let (lo, hi) = (&self.pref(i, a), &self.pref(i, b));
-        let cnt = hi.t[0] - lo.t[0];
-        if cnt == 0 {
+    /// Marker `i`'s sums on `[a, b)` that both the model and its lower bound start from; `None` when the
+    /// marker has no sample there.
+    fn seg_sums(&self, a: usize, b: usize, i: usize) -> Option<SegSums> {
+        let (lo, hi) = (self.pref(i, a), self.pref(i, b));
+        if hi.t[0] - lo.t[0] <= 0 {
             return None;
         }
-        let (c11, c12, c22, t1, t2, inv) = self.time_moments(a, b, i);
+        let times = self.time_moments(a, b, i);
         let af = a as f64;
         let mut q = [0.0; 3];
         let mut sphi = [0.0; 3];
@@ -723,6 +735,14 @@ impl Newton {
             stphi[k] = snphi - af * sphi[k];
             st2phi[k] = (hi.n2phi[k] - lo.n2phi[k]) - 2.0 * af * snphi + af * af * sphi[k];
         }
+        Some(SegSums { lo, hi, times, q, sphi, stphi, st2phi })
+    }
+
+    #[inline]
+    fn marker(&self, a: usize, b: usize, i: usize, h: V3) -> Option<FastMarker> {
+        let SegSums { lo, hi, times: (c11, c12, c22, t1, t2, inv), q, sphi, stphi, st2phi } =
+            self.seg_sums(a, b, i)?;
+        let (lo, hi) = (&lo, &hi);
         let c = scale(q, inv);
         let mut qq = [0.0; 6];
         let mut pp = [0.0; 6];
@@ -778,24 +798,9 @@ impl Newton {
     /// least-squares residual never falls when the data grow), so for each `β` the bound never
     /// decreases as the segment grows, and neither does the best over the `β` tried.
     fn marker_lower_bound(&self, a: usize, b: usize, i: usize) -> Option<f64> {
-        let (lo, hi) = (&self.pref(i, a), &self.pref(i, b));
-        let cnt = hi.t[0] - lo.t[0];
-        if cnt <= 0 {
-            return None;
-        }
-        let (c11, c12, c22, t1, t2, inv) = self.time_moments(a, b, i);
-        let af = a as f64;
-        let mut q = [0.0; 3];
-        let mut sphi = [0.0; 3];
-        let mut stphi = [0.0; 3];
-        let mut st2phi = [0.0; 3];
-        for k in 0..3 {
-            q[k] = hi.q[k] - lo.q[k];
-            sphi[k] = hi.phi[k] - lo.phi[k];
-            let snphi = hi.nphi[k] - lo.nphi[k];
-            stphi[k] = snphi - af * sphi[k];
-            st2phi[k] = (hi.n2phi[k] - lo.n2phi[k]) - 2.0 * af * snphi + af * af * sphi[k];
-        }
+        let SegSums { lo, hi, times: (c11, c12, c22, t1, t2, inv), q, sphi, stphi, st2phi } =
+            self.seg_sums(a, b, i)?;
+        let (lo, hi) = (&lo, &hi);
         let c = scale(q, inv);
         let c1p = sub(stphi, scale(sphi, t1 * inv));
         let c2p = scale(sub(st2phi, scale(sphi, t2 * inv)), 0.5);
