@@ -20,15 +20,11 @@ use serde_json::{Value, json};
 
 #[path = "support/fake_annotation.rs"]
 mod fake;
+#[path = "support/tools.rs"]
+mod tools;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn out_dir() -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gltf_annotated");
-    std::fs::create_dir_all(&dir).expect("create test output dir");
-    dir
 }
 
 fn sample(name: &str) -> Take {
@@ -100,7 +96,7 @@ fn expected_markers(take: &Take, a: &Annotation) -> BTreeMap<String, f64> {
 /// Writes `take` plain and annotated as GLB, checks everything the module docs promise, and returns the
 /// annotated file's path (and writes `<name>.annotation.json` beside it for the Python check).
 fn check(take: &Take, annotation: &Annotation, mode: ClipMode, name: &str) -> PathBuf {
-    let dir = out_dir();
+    let dir = tools::out_dir("gltf_annotated");
     let plain_path = dir.join(format!("{name} plain.glb"));
     let path = dir.join(format!("{name}.glb"));
     writer::write(take, &plain_path, &GltfOptions::default()).unwrap();
@@ -245,7 +241,7 @@ fn annotation_clips_markers_and_nodes_read_back() {
 fn gltf_text_output_carries_the_same_annotation() {
     let take = c3d_take();
     let annotation = fake::fake_annotation(&take, 30);
-    let path = out_dir().join("text c3d.gltf");
+    let path = tools::out_dir("gltf_annotated").join("text c3d.gltf");
     writer::write_annotated(&take, Some(&annotation), &path, &GltfOptions::default()).unwrap();
     let document =
         gltf::Gltf::from_slice(&std::fs::read(&path).unwrap()).expect("gltf crate reads the .gltf");
@@ -260,7 +256,7 @@ fn an_annotation_of_another_take_is_refused() {
     let take = bvh_take();
     let mut annotation = fake::fake_annotation(&take, 40);
     annotation.frames += 1;
-    let path = out_dir().join("refused.glb");
+    let path = tools::out_dir("gltf_annotated").join("refused.glb");
     let e = writer::write_annotated(&take, Some(&annotation), &path, &GltfOptions::default());
     assert!(matches!(e, Err(mocapseg::Error::Invalid(_))), "{e:?}");
     let mut annotation = fake::fake_annotation(&take, 40);
@@ -269,23 +265,17 @@ fn an_annotation_of_another_take_is_refused() {
     assert!(!path.exists());
 }
 
-fn tool_missing(what: &str) -> bool {
-    if std::env::var_os("CI").is_some() {
-        panic!("{what} is missing in CI: run scripts/setup.sh");
-    }
-    eprintln!("skipping: {what} is missing (run scripts/setup.sh)");
-    true
-}
-
 #[test]
 fn khronos_validator_reports_no_error_and_no_warning() {
-    if !root().join("node_modules/gltf-validator").exists() && tool_missing("node_modules/gltf-validator") {
+    if !root().join("node_modules/gltf-validator").exists()
+        && tools::tool_missing("node_modules/gltf-validator")
+    {
         return;
     }
     let files = annotated_files("validated");
     let out = Command::new("node").arg(root().join("scripts/validate_gltf.mjs")).args(&files).output();
     let Ok(out) = out else {
-        assert!(tool_missing("node"));
+        assert!(tools::tool_missing("node"));
         return;
     };
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -298,7 +288,7 @@ fn khronos_validator_reports_no_error_and_no_warning() {
 #[test]
 fn pygltflib_reads_the_annotation_and_trimesh_loads_the_files() {
     let python = root().join(".venv/bin/python");
-    if !python.exists() && tool_missing(".venv/bin/python") {
+    if !python.exists() && tools::tool_missing(".venv/bin/python") {
         return;
     }
     let files = annotated_files("python");

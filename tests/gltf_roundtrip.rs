@@ -15,6 +15,8 @@ use mocapseg::write::gltf::{self as writer, GltfDocument, GltfOptions};
 mod gltf_read;
 #[path = "support/synthetic.rs"]
 mod synthetic;
+#[path = "support/tools.rs"]
+mod tools;
 
 use gltf_read::*;
 use nalgebra::{Matrix4, Point3, UnitQuaternion, Vector3};
@@ -354,16 +356,10 @@ fn compare(take: &Take, loaded: &Loaded) -> Worst {
 
 // ----- files -----
 
-fn out_dir() -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gltf_roundtrip");
-    std::fs::create_dir_all(&dir).expect("create test output dir");
-    dir
-}
-
 /// Writes `take` as `<name>.glb` and `<name>.gltf` through the public `write`, reads both back and
 /// compares; returns the paths written.
 fn roundtrip(take: &Take, name: &str) -> (Vec<PathBuf>, Worst) {
-    let dir = out_dir();
+    let dir = tools::out_dir("gltf_roundtrip");
     let glb = dir.join(format!("{name}.glb"));
     let gltf = dir.join(format!("{name}.gltf"));
     let options = GltfOptions::default();
@@ -528,7 +524,7 @@ fn clips_sample_like_the_whole_take() {
     let mut doc = GltfDocument::new(&take, &GltfOptions::default()).unwrap();
     let clip = doc.add_clip("frames 20-44", 20, 45).unwrap();
     let bytes = doc.into_glb().unwrap();
-    let path = out_dir().join("clip.glb");
+    let path = tools::out_dir("gltf_roundtrip").join("clip.glb");
     std::fs::write(&path, &bytes).unwrap();
     let loaded = load_glb(&bytes);
     let whole = read_animation(&loaded, 0);
@@ -563,24 +559,18 @@ fn written_files(prefix: &str) -> Vec<PathBuf> {
     }
     let mut doc = GltfDocument::new(&full_take(30), &GltfOptions::default()).unwrap();
     doc.add_clip("clip", 5, 17).unwrap();
-    let path = out_dir().join(format!("{prefix} clip.glb"));
+    let path = tools::out_dir("gltf_roundtrip").join(format!("{prefix} clip.glb"));
     std::fs::write(&path, doc.into_glb().unwrap()).unwrap();
     files.push(path);
     files.into_iter().filter(|f| f.extension().is_some_and(|e| e != "bin")).collect()
 }
 
-fn tool_missing(what: &str) -> bool {
-    if std::env::var_os("CI").is_some() {
-        panic!("{what} is missing in CI: run scripts/setup.sh");
-    }
-    eprintln!("skipping: {what} is missing (run scripts/setup.sh)");
-    true
-}
-
 #[test]
 fn khronos_validator_reports_no_error_and_no_warning() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    if !root.join("node_modules/gltf-validator").exists() && tool_missing("node_modules/gltf-validator") {
+    if !root.join("node_modules/gltf-validator").exists()
+        && tools::tool_missing("node_modules/gltf-validator")
+    {
         return;
     }
     let files = written_files("validated");
@@ -588,7 +578,7 @@ fn khronos_validator_reports_no_error_and_no_warning() {
     let out = match out {
         Ok(o) => o,
         Err(e) => {
-            if tool_missing(&format!("node ({e})")) {
+            if tools::tool_missing(&format!("node ({e})")) {
                 return;
             }
             unreachable!()
@@ -605,7 +595,7 @@ fn khronos_validator_reports_no_error_and_no_warning() {
 fn pygltflib_and_trimesh_load_every_file() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let python = root.join(".venv/bin/python");
-    if !python.exists() && tool_missing(".venv/bin/python") {
+    if !python.exists() && tools::tool_missing(".venv/bin/python") {
         return;
     }
     let files = written_files("loaded");

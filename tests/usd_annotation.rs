@@ -12,6 +12,8 @@
 mod positions;
 #[path = "support/synthetic.rs"]
 mod synthetic;
+#[path = "support/tools.rs"]
+mod tools;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -27,23 +29,6 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 fn data(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn python() -> Option<PathBuf> {
-    let py = data(".venv/bin/python");
-    if py.exists() {
-        return Some(py);
-    }
-    assert!(std::env::var_os("CI").is_none(), "CI must have .venv with usd-core ({})", py.display());
-    eprintln!("skipping: {} not found (run scripts/setup.sh)", py.display());
-    None
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mocapseg-usd-annotation-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 fn settings() -> Settings {
@@ -343,7 +328,7 @@ fn summary(text: &str) -> &str {
 
 #[test]
 fn annotated_usd_validates_and_reads_back() {
-    let dir = temp_dir("all");
+    let dir = tools::temp_dir("usd-annotation", "all");
     let mut written = Vec::new();
     let take = synthetic(60);
     let doc = synthetic_annotation(&take);
@@ -375,7 +360,7 @@ fn annotated_usd_validates_and_reads_back() {
         written.push(write_case(&dir, "c3dorg-s03_gait-pig", &take, &doc));
     }
 
-    let Some(py) = python() else { return };
+    let Some(py) = tools::python() else { return };
     let (ok, out) = run_check(&py, &written.iter().collect::<Vec<_>>());
     println!("{out}");
     assert!(ok, "check_usd.py failed:\n{out}");
@@ -394,8 +379,8 @@ fn annotated_usd_validates_and_reads_back() {
 
 #[test]
 fn checker_fails_on_tampered_files_and_wrong_documents() {
-    let Some(py) = python() else { return };
-    let dir = temp_dir("negative");
+    let Some(py) = tools::python() else { return };
+    let dir = tools::temp_dir("usd-annotation", "negative");
     let take = synthetic(60);
     let doc = synthetic_annotation(&take);
     let w = write_case(&dir, "synthetic", &take, &doc);
@@ -432,7 +417,7 @@ fn checker_fails_on_tampered_files_and_wrong_documents() {
 #[test]
 fn annotation_that_does_not_fit_the_take_is_refused() {
     let take = synthetic(30);
-    let dir = temp_dir("refused");
+    let dir = tools::temp_dir("usd-annotation", "refused");
     let path = dir.join("x.usda");
     let mut doc = synthetic_annotation(&synthetic(31));
     let e = write_any(&take, &path, &WriteOptions { annotation: Some(doc.clone()), ..Default::default() })

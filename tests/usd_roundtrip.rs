@@ -8,6 +8,8 @@
 mod positions;
 #[path = "support/synthetic.rs"]
 mod synthetic;
+#[path = "support/tools.rs"]
+mod tools;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -172,23 +174,6 @@ fn cases() -> Vec<Case> {
     out
 }
 
-fn python() -> Option<PathBuf> {
-    let py = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
-    if py.exists() {
-        return Some(py);
-    }
-    assert!(std::env::var_os("CI").is_none(), "CI must have .venv with usd-core ({})", py.display());
-    eprintln!("skipping: {} not found (run scripts/setup.sh)", py.display());
-    None
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mocapseg-usd-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// Runs the checker; returns (success, stdout).
 fn check(py: &Path, pairs: &[(PathBuf, PathBuf)]) -> (bool, String) {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/check_usd.py");
@@ -213,8 +198,8 @@ fn write_case(dir: &Path, case: &Case) -> (PathBuf, PathBuf) {
 
 #[test]
 fn usd_core_validates_and_round_trips_every_case() {
-    let Some(py) = python() else { return };
-    let dir = temp_dir("roundtrip");
+    let Some(py) = tools::python() else { return };
+    let dir = tools::temp_dir("usd", "roundtrip");
     let pairs: Vec<(PathBuf, PathBuf)> = cases().iter().map(|c| write_case(&dir, c)).collect();
     let (ok, text) = check(&py, &pairs);
     println!("{text}");
@@ -233,8 +218,8 @@ fn usd_core_validates_and_round_trips_every_case() {
 
 #[test]
 fn checker_fails_on_a_wrong_expectation_or_a_broken_file() {
-    let Some(py) = python() else { return };
-    let dir = temp_dir("negative");
+    let Some(py) = tools::python() else { return };
+    let dir = tools::temp_dir("usd", "negative");
     let all = cases();
     let case = all.iter().find(|c| c.name == "both").unwrap();
     let (usda, json) = write_case(&dir, case);

@@ -1,0 +1,41 @@
+//! The external tools the integration tests run (the project's .venv Python, node_modules) and their
+//! scratch directories. A missing tool skips the test with a reason on a developer's machine and fails it
+//! in CI, where `scripts/setup.sh` must have installed everything.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+/// True (skip) when `what` is missing outside CI; panics in CI.
+pub fn tool_missing(what: &str) -> bool {
+    if std::env::var_os("CI").is_some() {
+        panic!("{what} is missing in CI: run scripts/setup.sh");
+    }
+    eprintln!("skipping: {what} is missing (run scripts/setup.sh)");
+    true
+}
+
+/// The project's `.venv` Python (with usd-core), or `None` (skip) outside CI when it is absent.
+pub fn python() -> Option<PathBuf> {
+    let py = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
+    if py.exists() {
+        return Some(py);
+    }
+    assert!(std::env::var_os("CI").is_none(), "CI must have .venv with usd-core ({})", py.display());
+    eprintln!("skipping: {} not found (run scripts/setup.sh)", py.display());
+    None
+}
+
+/// A fresh, empty directory `mocapseg-{prefix}-{name}-{pid}` under the system temp directory.
+pub fn temp_dir(prefix: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mocapseg-{prefix}-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// `CARGO_TARGET_TMPDIR/{name}`, created.
+pub fn out_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&dir).expect("create test output dir");
+    dir
+}
