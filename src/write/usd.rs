@@ -889,12 +889,10 @@ fn push_vec3f(out: &mut String, v: [f32; 3]) {
 /// Shortest round-trip decimal (zmij: about twice as fast as `{}` here, and it uses exponent form for
 /// very small or large magnitudes), `nan`/`inf` as usda spells them.
 fn push_f32(out: &mut String, x: f32) {
-    if x.is_nan() {
-        out.push_str("nan");
-    } else if x.is_infinite() {
-        out.push_str(if x > 0.0 { "inf" } else { "-inf" });
-    } else {
+    if x.is_finite() {
         push_finite(out, zmij::Buffer::new().format_finite(x));
+    } else {
+        push_f64(out, x as f64); // NaN and ±inf survive the widening
     }
 }
 
