@@ -19,7 +19,8 @@
 //! the L∞ solver skips every edge whose bound already exceeds D; the penalised DP every edge whose bound
 //! exceeds the value of the shortest candidate; the K-link solver, on a long take, first solves with
 //! segments of at most twice the mean length (an upper bound U on OPT(K)) and then skips every edge
-//! whose bound exceeds U. No edge of a path costing at most U costs more than U, so all three give
+//! whose bound exceeds U; the short edges of the first pass are kept ([`Cached`]) and read back by the
+//! second. No edge of a path costing at most U costs more than U, so all three give
 //! exactly the unpruned answer, boundary for boundary (`tests::pruned_solvers_give_the_unpruned_answers`).
 //! A cost that is zero everywhere ([`Cost::is_zero`]) gets its K-link table filled without a scan.
 //!
@@ -266,24 +267,43 @@ pub fn segments_k<C: Cost + ?Sized>(cost: &C, k: usize, cons: Constraints) -> Re
     if k == 0 || k > n {
         return Err(infeasible_k(k, n, cons));
     }
-    let table = k_link_table_within(cost, k, cons, upper_bound_k(cost, k, cons)?)?;
+    let table = match short_band(cost, k, cons) {
+        // The restricted pass evaluates every edge up to `short`, and the full pass asks for all of
+        // them again: keep them where that fits.
+        Some(short) => match Cached::band(cost, short) {
+            Some(cached) => {
+                let ub = upper_bound_k(&cached, k, cons, short)?;
+                k_link_table_within(&cached, k, cons, ub)?
+            }
+            None => k_link_table_within(cost, k, cons, upper_bound_k(cost, k, cons, short)?)?,
+        },
+        None => k_link_table_within(cost, k, cons, None)?,
+    };
     let bounds = table.path(k).ok_or_else(|| infeasible_k(k, n, cons))?;
     let total_error = total(cost, &bounds);
     Ok((Solution { bounds, total_error, method: "k-link".into() }, table.opts()))
 }
 
-/// For a model with a [`Cost::lower_bound`] on a long take: OPT(k) with segments of at most about twice
-/// the mean length, which no K-segmentation without that limit can exceed. The full K-link pass then
-/// skips every edge that costs more than this on its own. `None` when there is nothing to gain.
-fn upper_bound_k<C: Cost + ?Sized>(cost: &C, k: usize, cons: Constraints) -> Result<Option<f64>> {
+/// For a model with a [`Cost::lower_bound`] on a long take: the segment length, about twice the mean,
+/// of the restricted pass that gives the full K-link pass its upper bound. `None` when there is nothing
+/// to gain.
+fn short_band<C: Cost + ?Sized>(cost: &C, k: usize, cons: Constraints) -> Option<usize> {
     let n = cost.len();
     if n < 2 || cost.lower_bound(0, 1).is_none() {
-        return Ok(None);
+        return None;
     }
     let short = (2 * n.div_ceil(k)).max(2 * cons.min()).max(16);
-    if short >= cons.max(n) {
-        return Ok(None);
-    }
+    (short < cons.max(n)).then_some(short)
+}
+
+/// OPT(k) with segments of at most `short` frames, which no K-segmentation without that limit can
+/// exceed. The full K-link pass then skips every edge that costs more than this on its own.
+fn upper_bound_k<C: Cost + ?Sized>(
+    cost: &C,
+    k: usize,
+    cons: Constraints,
+    short: usize,
+) -> Result<Option<f64>> {
     let table = k_link_table(cost, k, Constraints::new(cons.min(), Some(short)))?;
     let ub = table.opt(k);
     Ok(ub.is_finite().then_some(ub))
@@ -429,26 +449,31 @@ pub fn max_error<C: Cost + ?Sized>(cost: &C, bound: f64, cons: Constraints) -> R
 pub const MAX_CACHED_EDGES: usize = 1 << 24;
 
 /// Every edge cost of the (length-banded) DAG evaluated once, in parallel, for solvers that sweep it
-/// many times. Edges longer than `max_len` are not stored (no solver asks for them).
+/// many times. Edges longer than the band are not stored; asked for, they go to the model.
 pub struct Cached<'a, C: Cost + ?Sized> {
     inner: &'a C,
     band: usize,
+    /// Row `b` holds the edges `[a, b)` for `a` in `b - band .. b`, ascending: `e[b·band + a + band - b]`.
     e: Vec<f64>,
 }
 
 impl<'a, C: Cost + ?Sized> Cached<'a, C> {
-    /// `None` when the band would exceed [`MAX_CACHED_EDGES`].
+    /// Every edge a solver under `cons` can ask for; `None` when that exceeds [`MAX_CACHED_EDGES`].
     pub fn new(inner: &'a C, cons: Constraints) -> Option<Self> {
+        Self::band(inner, cons.max(inner.len()))
+    }
+
+    /// Every edge of at most `band` frames; `None` when that exceeds [`MAX_CACHED_EDGES`].
+    pub fn band(inner: &'a C, band: usize) -> Option<Self> {
         use rayon::prelude::*;
         let n = inner.len();
-        let band = cons.max(n).max(1);
+        let band = band.clamp(1, n.max(1));
         let cells = (n + 1).checked_mul(band).filter(|&c| c <= MAX_CACHED_EDGES)?;
         let mut e = vec![f64::INFINITY; cells];
         e.par_chunks_mut(band).enumerate().for_each(|(b, row)| {
-            for (d, slot) in row.iter_mut().enumerate() {
-                if d < b {
-                    *slot = inner.error(b - d - 1, b);
-                }
+            let d = b.min(band);
+            if d > 0 {
+                inner.column(b, b - d, &mut row[band - d..]);
             }
         });
         Some(Cached { inner, band, e })
@@ -461,9 +486,21 @@ impl<C: Cost + ?Sized> Cost for Cached<'_, C> {
     }
     #[inline]
     fn error(&self, a: usize, b: usize) -> f64 {
-        match self.e.get(b * self.band + (b - a - 1)) {
+        match self.e.get((b * self.band + a + self.band).wrapping_sub(b)) {
             Some(v) if b - a <= self.band => *v,
             _ => self.inner.error(a, b),
+        }
+    }
+    fn column(&self, b: usize, lo: usize, out: &mut [f64]) {
+        // Starts below `b - band` go to the model, the rest are read back.
+        let split = b.saturating_sub(self.band).saturating_sub(lo).min(out.len());
+        let (far, near) = out.split_at_mut(split);
+        if !far.is_empty() {
+            self.inner.column(b, lo, far);
+        }
+        if !near.is_empty() {
+            let start = b * self.band + lo + split + self.band - b;
+            near.copy_from_slice(&self.e[start..start + near.len()]);
         }
     }
     fn error_linf(&self, a: usize, b: usize) -> f64 {

@@ -692,3 +692,27 @@ fn pruned_solvers_give_the_unpruned_answers() {
     }
     assert!(pruned_somewhere);
 }
+
+#[test]
+fn cached_band_answers_as_the_model_does() {
+    // The K-link solver keeps the short edges in a band and asks the model for the rest: every column,
+    // whether it lies inside the band, beyond it or across its edge, must be the model's own numbers.
+    let mut rng = Rng::new(77);
+    let s = random_signal(&mut rng, 60, 2);
+    let cost = L2::new(&s);
+    for band in [1, 7, 59, 60, 200] {
+        let cached = solve::Cached::band(&cost, band).expect("a small band fits");
+        for b in 1..=60usize {
+            for lo in [0, b / 3, b.saturating_sub(band + 1), b.saturating_sub(band), b - 1] {
+                let (mut got, mut want) = (vec![0.0; b - lo], vec![0.0; b - lo]);
+                cached.column(b, lo, &mut got);
+                cost.column(b, lo, &mut want);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got), bits(&want), "band {band} b {b} lo {lo}");
+                for (j, g) in got.iter().enumerate() {
+                    assert_eq!(cached.error(lo + j, b).to_bits(), g.to_bits());
+                }
+            }
+        }
+    }
+}
