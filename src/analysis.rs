@@ -176,14 +176,22 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
     let request = request(options, take.frames);
     let results: Vec<(Result<Segmentation>, f64)> = {
         use rayon::prelude::*;
-        bodies
-            .par_iter()
-            .map(|(b, t)| {
+        // Largest bodies first (markers, as every body has the same frames), each taken by the next free
+        // thread, so that no long body starts last and runs alone.
+        let mut order: Vec<usize> = (0..bodies.len()).collect();
+        order.sort_by_key(|&i| std::cmp::Reverse(bodies[i].1.markers));
+        let mut done: Vec<(usize, (Result<Segmentation>, f64))> = order
+            .into_iter()
+            .par_bridge()
+            .map(|i| {
+                let (b, t) = &bodies[i];
                 let t0 = Instant::now();
                 let r = segment::segment_body(b, t, model, &request);
-                (r, t0.elapsed().as_secs_f64())
+                (i, (r, t0.elapsed().as_secs_f64()))
             })
-            .collect()
+            .collect();
+        done.sort_by_key(|(i, _)| *i);
+        done.into_iter().map(|(_, r)| r).collect()
     };
     let mut segs = Vec::with_capacity(results.len());
     let mut timings = Vec::with_capacity(results.len());
