@@ -58,10 +58,10 @@ fn total<C: Cost + ?Sized>(cost: &C, bounds: &[usize]) -> f64 {
     bounds.windows(2).map(|w| cost.error(w[0], w[1])).sum()
 }
 
-/// Minimum over `i` of `p[i] + c[i]`, with the first index on ties. Lane-wise so it vectorises.
-#[inline]
-fn argmin_sum(p: &[f64], c: &[f64]) -> (f64, usize) {
-    const W: usize = 4;
+/// Minimum over `i` of `p[i] + c[i]`, with the first index on ties (`W` lanes, so it vectorises; the
+/// answer does not depend on `W`).
+#[inline(always)]
+fn argmin_sum<const W: usize>(p: &[f64], c: &[f64]) -> (f64, usize) {
     let len = p.len().min(c.len());
     let (p, c) = (&p[..len], &c[..len]);
     let mut best = [f64::INFINITY; W];
@@ -92,6 +92,76 @@ fn argmin_sum(p: &[f64], c: &[f64]) -> (f64, usize) {
         }
     }
     (bv, bi)
+}
+
+/// One end boundary `b` of the K-link table: every layer's best start among the edges in `col`.
+struct Column<'a> {
+    b: usize,
+    n: usize,
+    kmax: usize,
+    minl: usize,
+    maxl: usize,
+    /// The first and last start evaluated; `col[a]` is the edge `[a, b)` for `a` in `lo..=hi`.
+    lo: usize,
+    hi: usize,
+    col: &'a [f64],
+}
+
+impl Column<'_> {
+    /// Fills `opt[k][b]`, `arg[k][b]` from layer `k - 1`. On x86-64 the min-plus scans are compiled
+    /// again for AVX-512F and for AVX2 and chosen at run time (same answers: [`argmin_sum`]).
+    fn relax(&self, opt: &mut [f64], arg: &mut [u32]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: `relax_avx512` only requires AVX-512F, which the CPU was just found to have.
+                #[allow(unsafe_code)]
+                return unsafe { self.relax_avx512(opt, arg) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: `relax_avx2` only requires AVX2, which the CPU was just found to have.
+                #[allow(unsafe_code)]
+                return unsafe { self.relax_avx2(opt, arg) };
+            }
+        }
+        self.relax_lanes::<4>(opt, arg)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn relax_avx512(&self, opt: &mut [f64], arg: &mut [u32]) {
+        self.relax_lanes::<8>(opt, arg)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn relax_avx2(&self, opt: &mut [f64], arg: &mut [u32]) {
+        self.relax_lanes::<4>(opt, arg)
+    }
+
+    #[inline(always)]
+    fn relax_lanes<const W: usize>(&self, opt: &mut [f64], arg: &mut [u32]) {
+        let Column { b, n, kmax, minl, maxl, lo, hi, col } = *self;
+        let w = n + 1;
+        let k_hi = (b / minl).min(kmax);
+        let k_lo = b.div_ceil(maxl).max(1);
+        for k in k_lo..=k_hi {
+            if k == kmax && b != n {
+                continue; // the last layer is only read at N
+            }
+            let a0 = lo.max((k - 1) * minl);
+            let a1 = hi.min((k - 1).saturating_mul(maxl));
+            if a0 > a1 {
+                continue;
+            }
+            let prev = &opt[(k - 1) * w + a0..=(k - 1) * w + a1];
+            let (v, i) = argmin_sum::<W>(prev, &col[a0..=a1]);
+            if v.is_finite() {
+                opt[k * w + b] = v;
+                arg[k * w + b] = (a0 + i) as u32;
+            }
+        }
+    }
 }
 
 /// The K-link table: `OPT(k)` (least total error with exactly k segments) for k = 1..=kmax, with the
@@ -229,24 +299,7 @@ fn k_link_table_within<C: Cost + ?Sized>(
             continue;
         }
         cost.column(b, lo, &mut col[lo..=hi_c]);
-        let k_hi = (b / minl).min(kmax);
-        let k_lo = b.div_ceil(maxl).max(1);
-        for k in k_lo..=k_hi {
-            if k == kmax && b != n {
-                continue; // the last layer is only read at N
-            }
-            let a0 = lo.max((k - 1) * minl);
-            let a1 = hi_c.min((k - 1).saturating_mul(maxl));
-            if a0 > a1 {
-                continue;
-            }
-            let prev = &opt[(k - 1) * w + a0..=(k - 1) * w + a1];
-            let (v, i) = argmin_sum(prev, &col[a0..=a1]);
-            if v.is_finite() {
-                opt[k * w + b] = v;
-                arg[k * w + b] = (a0 + i) as u32;
-            }
-        }
+        Column { b, n, kmax, minl, maxl, lo, hi: hi_c, col: &col }.relax(&mut opt, &mut arg);
     }
     Ok(KLinkTable { n, kmax, opt, arg })
 }
@@ -357,7 +410,7 @@ pub fn penalised_dp<C: Cost + ?Sized>(cost: &C, pen: f64, cons: Constraints) -> 
             lo
         };
         cost.column(b, lo, &mut col[lo..=hi]);
-        let (v, i) = argmin_sum(&f[lo..=hi], &col[lo..=hi]);
+        let (v, i) = argmin_sum::<4>(&f[lo..=hi], &col[lo..=hi]);
         if v.is_finite() {
             f[b] = v + pen;
             arg[b] = lo + i;
