@@ -740,3 +740,40 @@ pub fn linf_greedy<C: Cost + ?Sized>(cost: &C, bound: f64, cons: Constraints) ->
     }
     Ok(Solution { total_error: total(cost, &bounds), bounds, method: "greedy".into() })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::argmin_sum;
+
+    #[test]
+    fn argmin_sum_is_the_first_minimum_at_every_lane_count() {
+        // Values from a small set, so that ties are common; some infinite, some NaN (never chosen).
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        let pick = |r: u64| match r % 9 {
+            7 => f64::INFINITY,
+            8 => f64::NAN,
+            v => v as f64 * 0.5,
+        };
+        for len in 0..40 {
+            for _ in 0..50 {
+                let p: Vec<f64> = (0..len).map(|_| pick(next())).collect();
+                let c: Vec<f64> = (0..len).map(|_| pick(next())).collect();
+                let (mut bv, mut bi) = (f64::INFINITY, usize::MAX);
+                for i in 0..len {
+                    if p[i] + c[i] < bv {
+                        (bv, bi) = (p[i] + c[i], i);
+                    }
+                }
+                for got in [argmin_sum::<1>(&p, &c), argmin_sum::<4>(&p, &c), argmin_sum::<8>(&p, &c)] {
+                    assert_eq!((got.0.to_bits(), got.1), (bv.to_bits(), bi), "len {len}: {p:?} + {c:?}");
+                }
+            }
+        }
+    }
+}
