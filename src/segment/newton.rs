@@ -32,30 +32,38 @@
 //! ([`Cost::params`]): `[ω (rad/frame), τ (rad/frame²), axis x, y, z]` then per marker `[θ_i, r_i]`.
 
 mod lanes;
+mod real;
+
+#[cfg(test)]
+pub(crate) use lanes::Build;
 
 use super::cost::Cost;
 use super::signal::power_sum;
 use crate::bodies::BodyTrajectories;
+use real::Real;
 
 type V3 = [f64; 3];
 
-#[inline]
-fn dot(a: V3, b: V3) -> f64 {
+// The helpers the fast model's per-edge arithmetic is made of are generic over [`Real`], so that the lane
+// batches (`lanes`) run them unchanged: the same operations in the same order, one edge per lane.
+
+#[inline(always)]
+fn dot<T: Real>(a: [T; 3], b: [T; 3]) -> T {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-#[inline]
-fn cross(a: V3, b: V3) -> V3 {
+#[inline(always)]
+fn cross<T: Real>(a: [T; 3], b: [T; 3]) -> [T; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
-#[inline]
-fn scale(a: V3, s: f64) -> V3 {
+#[inline(always)]
+fn scale<T: Real>(a: [T; 3], s: T) -> [T; 3] {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 
-#[inline]
-fn sub(a: V3, b: V3) -> V3 {
+#[inline(always)]
+fn sub<T: Real>(a: [T; 3], b: [T; 3]) -> [T; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
@@ -67,12 +75,12 @@ fn norm(a: V3) -> f64 {
 /// Symmetric 3×3 as `[xx, yy, zz, xy, xz, yz]`.
 type Sym = [f64; 6];
 
-#[inline]
-fn quad(s: &Sym, u: V3) -> f64 {
+#[inline(always)]
+fn quad<T: Real>(s: &[T; 6], u: [T; 3]) -> T {
     s[0] * u[0] * u[0]
         + s[1] * u[1] * u[1]
         + s[2] * u[2] * u[2]
-        + 2.0 * (s[3] * u[0] * u[1] + s[4] * u[0] * u[2] + s[5] * u[1] * u[2])
+        + T::splat(2.0) * (s[3] * u[0] * u[1] + s[4] * u[0] * u[2] + s[5] * u[1] * u[2])
 }
 
 /// Any unit vector perpendicular to `v` (deterministic).
@@ -254,29 +262,29 @@ fn net_rotation(phi: &[V3], m: usize, a: usize, b: usize) -> V3 {
 /// Pooled least squares of eq. 7 from per-marker centred moments `(C11, C12, C22, C1θ, C2θ)` with
 /// `x1 = t`, `x2 = t²/2`: returns `(ω, τ)`; falls back to `ω` alone, or nothing, when the design is
 /// singular (segments of one or two frames).
-fn shared_fit(m: &[[f64; 5]]) -> (f64, f64) {
-    let (mut s11, mut s12, mut s22, mut r1, mut r2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+#[inline(always)]
+fn shared_fit<T: Real>(m: &[[T; 5]]) -> (T, T) {
+    let zero = T::splat(0.0);
+    let (mut s11, mut s12, mut s22, mut r1, mut r2) = (zero, zero, zero, zero, zero);
     for x in m {
-        s11 += x[0];
-        s12 += x[1];
-        s22 += x[2];
-        r1 += x[3];
-        r2 += x[4];
+        s11 = s11 + x[0];
+        s12 = s12 + x[1];
+        s22 = s22 + x[2];
+        r1 = r1 + x[3];
+        r2 = r2 + x[4];
     }
     let det = s11 * s22 - s12 * s12;
-    if det > 1e-10 * s11 * s22 && det > 0.0 {
-        ((s22 * r1 - s12 * r2) / det, (s11 * r2 - s12 * r1) / det)
-    } else if s11 > 0.0 {
-        (r1 / s11, 0.0)
-    } else {
-        (0.0, 0.0)
-    }
+    let full = det.gt(T::splat(1e-10) * s11 * s22) & det.gt(zero);
+    let w = T::pick(full, || (s22 * r1 - s12 * r2) / det, || T::pick(s11.gt(zero), || r1 / s11, || zero));
+    let tau = T::pick(full, || (s11 * r2 - s12 * r1) / det, || zero);
+    (w, tau)
 }
 
 /// Per-marker angle residual `Σ(θ - θ_i - ω x1 - τ x2)²` from its centred moments and `C(θ,θ)`.
-#[inline]
-fn angle_residual(x: &[f64; 5], ctt: f64, w: f64, tau: f64) -> f64 {
-    ctt - 2.0 * w * x[3] - 2.0 * tau * x[4] + w * w * x[0] + 2.0 * w * tau * x[1] + tau * tau * x[2]
+#[inline(always)]
+fn angle_residual<T: Real>(x: &[T; 5], ctt: T, w: T, tau: T) -> T {
+    let two = T::splat(2.0);
+    ctt - two * w * x[3] - two * tau * x[4] + w * w * x[0] + two * w * tau * x[1] + tau * tau * x[2]
 }
 
 /// The direct fit of the seed's model, O(length) per edge. For tests and as the reference for [`Newton`].
@@ -498,33 +506,34 @@ fn mono(v: V3, e: (i32, i32, i32, f64)) -> f64 {
 /// `κ = 1`), `Σ|q|²/L`, so that the weight is never below the mean `|q|²` (what [`Newton`]'s lower bound
 /// relies on; the angle residual of such a marker is a twist that moves it by ~0 anyway).
 #[inline(always)]
-fn angle_weight(rho2: f64, q2: f64, inv: f64) -> f64 {
-    if rho2 > 1e-12 * q2 { rho2 * inv } else { q2 * inv }
+fn angle_weight<T: Real>(rho2: T, q2: T, inv: T) -> T {
+    T::pick(rho2.gt(T::splat(1e-12) * q2), || rho2 * inv, || q2 * inv)
 }
 
 /// `(Σ|q|⁴, Σ|q|²(q·u)², Σ(q·u)⁴)` from the 15 quartic moments (order of [`QUARTIC`]).
 #[inline(always)]
-fn quartic_terms(m4: &[f64; 15], u: V3) -> (f64, f64, f64) {
-    let q4 = m4[0] + m4[1] + m4[2] + 2.0 * (m4[9] + m4[10] + m4[11]);
+fn quartic_terms<T: Real>(m4: &[T; 15], u: [T; 3]) -> (T, T, T) {
+    let (two, four, six, twelve) = (T::splat(2.0), T::splat(4.0), T::splat(6.0), T::splat(12.0));
+    let q4 = m4[0] + m4[1] + m4[2] + two * (m4[9] + m4[10] + m4[11]);
     let q2u2 = u[0] * u[0] * (m4[0] + m4[9] + m4[10])
         + u[1] * u[1] * (m4[9] + m4[1] + m4[11])
         + u[2] * u[2] * (m4[10] + m4[11] + m4[2])
-        + 2.0 * u[0] * u[1] * (m4[3] + m4[5] + m4[14])
-        + 2.0 * u[0] * u[2] * (m4[4] + m4[7] + m4[13])
-        + 2.0 * u[1] * u[2] * (m4[6] + m4[8] + m4[12]);
+        + two * u[0] * u[1] * (m4[3] + m4[5] + m4[14])
+        + two * u[0] * u[2] * (m4[4] + m4[7] + m4[13])
+        + two * u[1] * u[2] * (m4[6] + m4[8] + m4[12]);
     let (x2, y2, z2) = (u[0] * u[0], u[1] * u[1], u[2] * u[2]);
     let u4 = x2 * x2 * m4[0]
         + y2 * y2 * m4[1]
         + z2 * z2 * m4[2]
-        + 4.0
+        + four
             * (x2 * u[0] * u[1] * m4[3]
                 + x2 * u[0] * u[2] * m4[4]
                 + y2 * u[1] * u[0] * m4[5]
                 + y2 * u[1] * u[2] * m4[6]
                 + z2 * u[2] * u[0] * m4[7]
                 + z2 * u[2] * u[1] * m4[8])
-        + 6.0 * (x2 * y2 * m4[9] + x2 * z2 * m4[10] + y2 * z2 * m4[11])
-        + 12.0 * (x2 * u[1] * u[2] * m4[12] + y2 * u[0] * u[2] * m4[13] + z2 * u[0] * u[1] * m4[14]);
+        + six * (x2 * y2 * m4[9] + x2 * z2 * m4[10] + y2 * z2 * m4[11])
+        + twelve * (x2 * u[1] * u[2] * m4[12] + y2 * u[0] * u[2] * m4[13] + z2 * u[0] * u[1] * m4[14]);
     (q4, q2u2, u4)
 }
 
@@ -556,8 +565,8 @@ pub struct Newton {
 /// The weights `β` tried by [`Newton::marker_lower_bound`].
 const BETAS: [f64; 8] = [1.0, 4.0, 16.0, 64.0, 256.0, 1024.0, 4096.0, 16384.0];
 
-#[inline]
-fn sym_outer(a: V3, b: V3) -> Sym {
+#[inline(always)]
+fn sym_outer<T: Real>(a: [T; 3], b: [T; 3]) -> [T; 6] {
     [a[0] * b[0], a[1] * b[1], a[2] * b[2], a[0] * b[1], a[0] * b[2], a[1] * b[2]]
 }
 
@@ -583,6 +592,68 @@ struct SegSums {
     sphi: V3,
     stphi: V3,
     st2phi: V3,
+}
+
+/// Plane normal `u` turned to point along the net rotation `h` (so every marker's angle turns one way).
+#[inline(always)]
+fn orient<T: Real>(u: [T; 3], h: [T; 3]) -> [T; 3] {
+    let flip = dot(u, h).lt(T::splat(0.0));
+    let m1 = T::splat(-1.0);
+    [
+        T::pick(flip, || u[0] * m1, || u[0]),
+        T::pick(flip, || u[1] * m1, || u[1]),
+        T::pick(flip, || u[2] * m1, || u[2]),
+    ]
+}
+
+/// A marker's sums on a segment that the circle part of the fast model reads: `Σ q qᵀ`, `Σ ΦΦᵀ`, the
+/// quartic moments, the time moments `(C11, C12, C22, Σt, Σt², 1/L)`, `ΣΦ`, `Σ tΦ`, `Σ t²Φ`.
+struct CircleSums<T> {
+    qq: [T; 6],
+    pp: [T; 6],
+    m4: [T; 15],
+    times: [T; 6],
+    sphi: [T; 3],
+    stphi: [T; 3],
+    st2phi: [T; 3],
+}
+
+/// What [`circle_terms`] gives: out-of-plane plus radial error, the angle weight, the centred moments
+/// `(C11, C12, C22, C1θ, C2θ)`, `C(θ,θ)` and `κ`.
+struct CircleTerms<T> {
+    lmin: T,
+    r2: T,
+    x: [T; 5],
+    ctt: T,
+    kappa: T,
+}
+
+/// The fast model's per-marker terms once the plane (smallest eigenvalue `lmin`, oriented normal `u`) is
+/// known; one edge, or one per lane.
+#[inline(always)]
+fn circle_terms<T: Real>(s: &CircleSums<T>, lmin: T, u: [T; 3]) -> CircleTerms<T> {
+    let CircleSums { qq, pp, m4, times: [c11, c12, c22, t1, t2, inv], sphi, stphi, st2phi } = *s;
+    let (zero, two, four) = (T::splat(0.0), T::splat(2.0), T::splat(4.0));
+    let q2 = qq[0] + qq[1] + qq[2];
+    let rho2 = (q2 - quad(&qq, u)).max(zero);
+    let kappa = T::pick(rho2.gt(T::splat(1e-12) * q2), || q2 / rho2, || T::splat(1.0));
+    // Radial spread about the circle: Σ(ρ - r̄)² ≈ L·Var(ρ²) / (4 mean ρ²) (delta method), with
+    // Σρ⁴ = Σ(|q|² - (q·u)²)² from the quartic moments.
+    let (q4, q2u2, u4) = quartic_terms(&m4, u);
+    let rho4 = q4 - two * q2u2 + u4;
+    let radial =
+        T::pick(rho2.gt(zero), || ((rho4 - rho2 * rho2 * inv) / (four * rho2 * inv)).max(zero), || zero);
+    // C(t,θ), C(t²/2,θ), C(θ,θ) with θ = κ Φ·u
+    let c1p = sub(stphi, scale(sphi, t1 * inv));
+    let c2p = scale(sub(st2phi, scale(sphi, t2 * inv)), T::splat(0.5));
+    let mut cpp = pp;
+    let o = sym_outer(sphi, sphi);
+    for k in 0..6 {
+        cpp[k] = cpp[k] - o[k] * inv;
+    }
+    let x = [c11, c12, c22, kappa * dot(c1p, u), kappa * dot(c2p, u)];
+    let ctt = kappa * kappa * quad(&cpp, u);
+    CircleTerms { lmin: lmin + radial, r2: angle_weight(rho2, q2, inv), x, ctt, kappa }
 }
 
 /// Per-marker quantities of one segment in the fast model.
@@ -755,35 +826,16 @@ impl Newton {
         for k in 0..6 {
             s[k] -= scat[k];
         }
-        let (lmin, mut u) = plane_normal(&s, c);
-        if dot(u, h) < 0.0 {
-            u = scale(u, -1.0);
-        }
-        let q2 = qq[0] + qq[1] + qq[2];
-        let rho2 = (q2 - quad(&qq, u)).max(0.0);
-        let kappa = if rho2 > 1e-12 * q2 { q2 / rho2 } else { 1.0 };
-        // Radial spread about the circle: Σ(ρ - r̄)² ≈ L·Var(ρ²) / (4 mean ρ²) (delta method), with
-        // Σρ⁴ = Σ(|q|² - (q·u)²)² from the quartic moments.
+        let (lmin, u) = plane_normal(&s, c);
+        let u = orient(u, h);
         let mut m4 = [0.0; 15];
         for k in 0..15 {
             m4[k] = hi.q4[k] - lo.q4[k];
         }
-        let (q4, q2u2, u4) = quartic_terms(&m4, u);
-        let rho4 = q4 - 2.0 * q2u2 + u4;
-        let radial =
-            if rho2 > 0.0 { ((rho4 - rho2 * rho2 * inv) / (4.0 * rho2 * inv)).max(0.0) } else { 0.0 };
-        // C(t,θ), C(t²/2,θ), C(θ,θ) with θ = κ Φ·u
-        let c1p = sub(stphi, scale(sphi, t1 * inv));
-        let c2p = scale(sub(st2phi, scale(sphi, t2 * inv)), 0.5);
-        let mut cpp = pp;
-        let o = sym_outer(sphi, sphi);
-        for k in 0..6 {
-            cpp[k] -= o[k] * inv;
-        }
-        let x = [c11, c12, c22, kappa * dot(c1p, u), kappa * dot(c2p, u)];
-        let ctt = kappa * kappa * quad(&cpp, u);
+        let sums = CircleSums { qq, pp, m4, times: [c11, c12, c22, t1, t2, inv], sphi, stphi, st2phi };
+        let CircleTerms { lmin, r2, x, ctt, kappa } = circle_terms(&sums, lmin, u);
         let means = [t1 * inv, t2 * inv * 0.5, kappa * dot(sphi, u) * inv];
-        Some(FastMarker { lmin: lmin + radial, r2: angle_weight(rho2, q2, inv), x, ctt, means, u })
+        Some(FastMarker { lmin, r2, x, ctt, means, u })
     }
 
     /// The lower bound of [`Cost::lower_bound`] for marker `i` on `[a, b)`: `λ_min(S + c·M)`, less a

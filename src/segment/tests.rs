@@ -3,7 +3,7 @@
 
 use super::cost::{Constraints, Cost};
 use super::linear::Linear;
-use super::newton::{Newton, NewtonDirect};
+use super::newton::{Build, Newton, NewtonDirect};
 use super::signal::{L2, Poly, Signal};
 use super::solve;
 use crate::bodies::BodyTrajectories;
@@ -548,6 +548,7 @@ fn newton_columns_equal_edge_by_edge() {
     let still = BodyTrajectories::from_positions(40, 2, vec![[0.1, -0.3, 0.05]; 80]);
     bodies.push(still);
     let mut checked = 0;
+    let mut ran = std::collections::BTreeSet::new();
     for t in &bodies {
         let cost = Newton::new(t);
         let n = cost.len();
@@ -557,17 +558,34 @@ fn newton_columns_equal_edge_by_edge() {
                 let (mut s, mut l, mut s2) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
                 cost.column_both(b, lo, &mut s, &mut l);
                 cost.column(b, lo, &mut s2);
+                // And every build of the lane loop this CPU runs (portable, AVX2, AVX-512F), each forced.
+                let mut builds = Vec::new();
+                for build in Build::ALL {
+                    let (mut bs, mut bl, mut bs2) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+                    if cost.column_build(build, b, lo, &mut bs, Some(&mut bl)) {
+                        assert!(cost.column_build(build, b, lo, &mut bs2, None));
+                        builds.push((build, bs, bl, bs2));
+                    }
+                }
+                assert!(builds.iter().any(|x| x.0 == Build::Portable));
+                ran.extend(builds.iter().map(|x| x.0));
                 for j in 0..k {
                     let (e, linf) = cost.error_both(lo + j, b);
                     assert_eq!(s[j].to_bits(), e.to_bits(), "sum, edge [{}, {b})", lo + j);
                     assert_eq!(s2[j].to_bits(), e.to_bits(), "column, edge [{}, {b})", lo + j);
                     assert_eq!(l[j].to_bits(), linf.to_bits(), "linf, edge [{}, {b})", lo + j);
+                    for (build, bs, bl, bs2) in &builds {
+                        assert_eq!(bs[j].to_bits(), e.to_bits(), "{build:?} sum, edge [{}, {b})", lo + j);
+                        assert_eq!(bs2[j].to_bits(), e.to_bits(), "{build:?} column, edge [{}, {b})", lo + j);
+                        assert_eq!(bl[j].to_bits(), linf.to_bits(), "{build:?} linf, edge [{}, {b})", lo + j);
+                    }
                     checked += 1;
                 }
             }
         }
     }
     assert!(checked > 10_000, "{checked}");
+    eprintln!("newton columns: {checked} edges, builds {ran:?}");
 }
 
 #[test]

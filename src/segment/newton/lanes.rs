@@ -1,20 +1,28 @@
 //! The fast newton model evaluated for many edges at once: every segment `[a, b)` ending at one boundary
-//! `b`, `LANES` start boundaries at a time, in straight-line lane arithmetic that the compiler turns into
-//! SIMD. Each lane performs exactly the floating-point operations of the scalar [`Newton::marker`], in
-//! the same order, so a column is bit-identical to calling [`Cost::error`] edge by edge (a test holds it
-//! to that). A gap inside a segment only swaps in that lane's exact integer time moments; lanes that
-//! need one of the scalar path's rare branches (a nearly double smallest eigenvalue, a degenerate plane
-//! normal) are recomputed by the scalar path itself.
+//! `b`, `LANES` start boundaries at a time. Every per-edge quantity is a [`Lanes`] (one `f64` per edge,
+//! structure of arrays) and the arithmetic is the parent module's generic helpers (`circle_terms`,
+//! `orient`, `shared_fit`, `angle_residual`, `cross`, ...) instantiated for `Lanes` instead of `f64`, so
+//! each lane performs exactly the floating-point operations of the scalar [`Newton::marker`] and
+//! [`Newton::errors`], in the same order, by construction; branches are per-lane selects that compute
+//! both sides. Only the plane's eigenvalue iteration is written out here lane by lane (the scalar
+//! `plane_normal` breaks out of its loop), mirroring it operation for operation. A column is thus
+//! bit-identical to calling [`Cost::error`](crate::segment::cost::Cost::error) edge by edge (a test holds every build to that). A gap inside
+//! a segment only swaps in that lane's exact integer time moments; lanes that need one of the scalar
+//! path's rare branches (no sample, a nearly double smallest eigenvalue, a degenerate plane normal) are
+//! recomputed by the scalar path itself.
+//!
+//! The same code is compiled three times ([`Build`]): portable, and on x86-64 for AVX2 (two registers a
+//! batch) and AVX-512F (one), the fastest the CPU has chosen at run time.
 //!
 //! The prefix sums live per marker in blocks of `LANES` boundaries holding every field ([`slot`]);
 //! batches start on block boundaries, so each loads one contiguous run, and the lanes of a batch that
 //! fall outside the column are computed and dropped.
 
-use super::{Newton, V3, angle_residual, shared_fit};
+use super::real::{Lanes, Mask, Real};
+use super::{CircleSums, Newton, V3, angle_residual, shared_fit};
 
-/// Edges per batch.
+/// Edges per batch: one AVX-512 register of `f64`, two AVX2 ones.
 pub(super) const LANES: usize = 8;
-type L = [f64; LANES];
 
 // Field indices of the per-marker prefix table.
 pub(super) const F_CNT: usize = 0;
@@ -38,38 +46,61 @@ pub(super) fn slot(blocks: usize, i: usize, field: usize, f: usize) -> usize {
 /// One marker's quantities for a batch of edges (what the scalar `FastMarker` holds, per lane).
 #[derive(Clone, Copy)]
 struct MarkerLanes {
-    present: [bool; LANES],
-    lmin: L,
-    r2: L,
-    x: [L; 5],
-    ctt: L,
+    present: Mask,
+    lmin: Lanes,
+    r2: Lanes,
+    x: [Lanes; 5],
+    ctt: Lanes,
 }
 
 impl Default for MarkerLanes {
     fn default() -> Self {
-        MarkerLanes {
-            present: [false; LANES],
-            lmin: [0.0; LANES],
-            r2: [0.0; LANES],
-            x: [[0.0; LANES]; 5],
-            ctt: [0.0; LANES],
-        }
+        let z = Lanes::splat(0.0);
+        MarkerLanes { present: Mask::splat(false), lmin: z, r2: z, x: [z; 5], ctt: z }
     }
 }
 
-#[inline(always)]
-fn splat(v: f64) -> L {
-    [v; LANES]
+/// The builds of the column loop: the portable one, and on x86-64 the same code compiled again for
+/// 256-bit (AVX2) and 512-bit (AVX-512F) vectors, chosen at run time. None uses fused multiply-adds
+/// (Rust never contracts `a * b + c`), so all give the scalar path's numbers exactly.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) enum Build {
+    Portable,
+    Avx2,
+    Avx512,
+}
+
+impl Build {
+    /// Every build, fastest last.
+    pub(crate) const ALL: [Build; 3] = [Build::Portable, Build::Avx2, Build::Avx512];
+
+    /// Whether this CPU can run the build.
+    pub(crate) fn supported(self) -> bool {
+        match self {
+            Build::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Build::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Build::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The fastest build this CPU runs.
+    fn best() -> Build {
+        Build::ALL.into_iter().rev().find(|b| b.supported()).unwrap_or(Build::Portable)
+    }
 }
 
 impl Newton {
     /// `field` of marker `i` at the LANES boundaries from `a0`, a multiple of LANES (one block's run).
     #[inline(always)]
-    fn load(&self, i: usize, field: usize, a0: usize) -> L {
+    fn load(&self, i: usize, field: usize, a0: usize) -> Lanes {
         let base = slot(self.blocks, i, field, a0);
         let mut out = [0.0; LANES];
         out.copy_from_slice(&self.cols[base..base + LANES]);
-        out
+        Lanes(out)
     }
 
     #[inline(always)]
@@ -79,305 +110,234 @@ impl Newton {
 
     /// Net rotation `h` (sum over markers of `Φ(b-1) - Φ(a)`) per lane.
     #[inline(always)]
-    fn h_lanes(&self, a0: usize, b: usize) -> [L; 3] {
-        let mut h = [[0.0; LANES]; 3];
+    fn h_lanes(&self, a0: usize, b: usize) -> [Lanes; 3] {
+        let mut h = [Lanes::splat(0.0); 3];
         for i in 0..self.m {
             for (k, hk) in h.iter_mut().enumerate() {
-                let top = self.at(i, F_PHI_AT + k, b - 1);
-                let lo = self.load(i, F_PHI_AT + k, a0);
-                for l in 0..LANES {
-                    hk[l] += top - lo[l];
-                }
+                let top = Lanes::splat(self.at(i, F_PHI_AT + k, b - 1));
+                *hk = *hk + (top - self.load(i, F_PHI_AT + k, a0));
             }
         }
         h
     }
 
     /// Marker `i` on the edges `[a0 + l, b)`, l < LANES, for the lanes marked valid (`a0 + l < b`; the
-    /// others compute garbage that is never used).
+    /// others compute garbage that is never used). The operations of [`Newton::marker`] lane by lane.
     #[inline(always)]
     fn marker_lanes(
         &self,
         a0: usize,
         b: usize,
         i: usize,
-        h: &[L; 3],
-        valid: &[bool; LANES],
+        h: &[Lanes; 3],
+        valid: Mask,
         out: &mut MarkerLanes,
     ) {
-        let hi = |f: usize| self.at(i, f, b);
-        let cnt = {
-            let lo = self.load(i, F_CNT, a0);
-            let t = hi(F_CNT);
-            let mut c = [0.0; LANES];
-            for l in 0..LANES {
-                c[l] = t - lo[l];
-            }
-            c
-        };
-        // Lanes the straight-line path cannot take: no sample at all (the marker is absent there).
-        let mut scalar = [false; LANES];
-        let mut gap = false;
-        let mut len = [0.0; LANES];
+        let (zero, two, three) = (Lanes::splat(0.0), Lanes::splat(2.0), Lanes::splat(3.0));
+        // The sum over `[a0 + l, b)` of field `f`: prefix at `b` less prefix at `a0 + l`.
+        let d = |f: usize| Lanes::splat(self.at(i, f, b)) - self.load(i, f, a0);
+        let cnt = d(F_CNT);
+        let (mut len, mut af) = ([0.0; LANES], [0.0; LANES]);
         for l in 0..LANES {
             len[l] = b as f64 - (a0 + l) as f64;
-            scalar[l] = valid[l] && cnt[l] == 0.0;
-            gap |= valid[l] && cnt[l] != len[l];
+            af[l] = (a0 + l) as f64;
         }
+        let (len, af) = (Lanes(len), Lanes(af));
+        // Lanes the straight-line path cannot take: no sample at all (the marker is absent there).
+        let mut scalar = valid & cnt.eq(zero);
+        let gappy = valid & !cnt.eq(len);
         // Time moments, no gap (tabulated per length; lengths fall as the lane rises).
         // Lanes past `b` read the zero padding (their length is not positive).
         let j0 = self.n + a0 - b;
-        let tload = |k: usize| -> L {
+        let tload = |k: usize| -> Lanes {
             let base = k * (self.w + LANES) + j0;
             let mut out = [0.0; LANES];
             out.copy_from_slice(&self.times[base..base + LANES]);
-            out
+            Lanes(out)
         };
-        let (mut c11, mut c12, mut c22, mut t1, mut t2, mut inv) =
-            (tload(0), tload(1), tload(2), tload(3), tload(4), tload(5));
-        if gap {
+        let mut times = [zero; 6];
+        for (k, t) in times.iter_mut().enumerate() {
+            *t = tload(k);
+        }
+        if gappy.any() {
             // A gap inside: the exact integer moments of the valid frames, as the scalar path takes them.
             for l in 0..LANES {
-                if valid[l] && cnt[l] != len[l] && cnt[l] > 0.0 {
-                    (c11[l], c12[l], c22[l], t1[l], t2[l], inv[l]) = self.time_moments(a0 + l, b, i);
+                if gappy.get(l) && cnt.0[l] > 0.0 {
+                    let (c11, c12, c22, t1, t2, inv) = self.time_moments(a0 + l, b, i);
+                    for (t, v) in times.iter_mut().zip([c11, c12, c22, t1, t2, inv]) {
+                        t.0[l] = v;
+                    }
                 }
             }
         }
-        let mut af = [0.0; LANES];
-        for (l, v) in af.iter_mut().enumerate() {
-            *v = (a0 + l) as f64;
-        }
-        let mut q = [[0.0; LANES]; 3];
-        let mut sphi = [[0.0; LANES]; 3];
-        let mut stphi = [[0.0; LANES]; 3];
-        let mut st2phi = [[0.0; LANES]; 3];
+        let inv = times[5];
+        let mut q = [zero; 3];
+        let mut sphi = [zero; 3];
+        let mut stphi = [zero; 3];
+        let mut st2phi = [zero; 3];
         for k in 0..3 {
-            let (lq, lp, lnp, ln2p) = (
-                self.load(i, F_Q + k, a0),
-                self.load(i, F_PHI + k, a0),
-                self.load(i, F_NPHI + k, a0),
-                self.load(i, F_N2PHI + k, a0),
-            );
-            let (hq, hp, hnp, hn2p) = (hi(F_Q + k), hi(F_PHI + k), hi(F_NPHI + k), hi(F_N2PHI + k));
-            for l in 0..LANES {
-                q[k][l] = hq - lq[l];
-                sphi[k][l] = hp - lp[l];
-                let snphi = hnp - lnp[l];
-                stphi[k][l] = snphi - af[l] * sphi[k][l];
-                st2phi[k][l] = (hn2p - ln2p[l]) - 2.0 * af[l] * snphi + af[l] * af[l] * sphi[k][l];
-            }
+            q[k] = d(F_Q + k);
+            sphi[k] = d(F_PHI + k);
+            let snphi = d(F_NPHI + k);
+            stphi[k] = snphi - af * sphi[k];
+            st2phi[k] = d(F_N2PHI + k) - two * af * snphi + af * af * sphi[k];
         }
-        let mut c = [[0.0; LANES]; 3];
-        for l in 0..LANES {
-            for k in 0..3 {
-                c[k][l] = q[k][l] * inv[l];
-            }
-        }
-        let mut qq = [[0.0; LANES]; 6];
-        let mut pp = [[0.0; LANES]; 6];
+        let c = super::scale(q, inv);
+        let (mut qq, mut pp, mut s) = ([zero; 6], [zero; 6], [zero; 6]);
+        let scat = super::sym_outer(c, q);
         for k in 0..6 {
-            let (lqq, lpp) = (self.load(i, F_QQ + k, a0), self.load(i, F_PP + k, a0));
-            let (hqq, hpp) = (hi(F_QQ + k), hi(F_PP + k));
-            for l in 0..LANES {
-                qq[k][l] = hqq - lqq[l];
-                pp[k][l] = hpp - lpp[l];
-            }
-        }
-        // Scatter about the centroid: qq - c qᵀ (sym_outer order: xx yy zz xy xz yz).
-        const PAIRS: [(usize, usize); 6] = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
-        let mut s = qq;
-        for (k, &(x, y)) in PAIRS.iter().enumerate() {
-            for l in 0..LANES {
-                s[k][l] -= c[x][l] * q[y][l];
-            }
+            qq[k] = d(F_QQ + k);
+            pp[k] = d(F_PP + k);
+            s[k] = qq[k] - scat[k];
         }
         // plane_normal, straight-line part: the smallest eigenvalue by Newton's method from 0.
-        let mut c0 = [0.0; LANES];
-        let mut c1 = [0.0; LANES];
-        let mut c2 = [0.0; LANES];
-        let mut lmax = [0.0; LANES];
-        for l in 0..LANES {
-            let (a00, a11, a22, a01, a02, a12) = (s[0][l], s[1][l], s[2][l], s[3][l], s[4][l], s[5][l]);
-            c2[l] = a00 + a11 + a22;
-            c1[l] = a00 * a11 - a01 * a01 + a00 * a22 - a02 * a02 + a11 * a22 - a12 * a12;
-            c0[l] =
-                a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
-            lmax[l] = c2[l].max(0.0);
-        }
-        let mut lmin = [0.0f64; LANES];
-        let mut active = [true; LANES];
+        let (a00, a11, a22, a01, a02, a12) = (s[0], s[1], s[2], s[3], s[4], s[5]);
+        let c2 = a00 + a11 + a22;
+        let c1 = a00 * a11 - a01 * a01 + a00 * a22 - a02 * a02 + a11 * a22 - a12 * a12;
+        let c0 =
+            a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
+        let lmax = c2.max(zero);
+        let mut lmin = zero;
+        let mut active = Mask::splat(true);
         for _ in 0..8 {
-            for l in 0..LANES {
-                let x = lmin[l];
-                let f = ((x - c2[l]) * x + c1[l]) * x - c0[l];
-                let fp = (3.0 * x - 2.0 * c2[l]) * x + c1[l];
-                let stop = fp.is_nan() || fp <= 0.0 || f >= 0.0;
-                let step = f / fp;
-                let next = x - step;
-                let done = -step <= 1e-10 * next || -step <= 1e-14 * lmax[l];
-                let go = active[l] && !stop;
-                lmin[l] = if go { next } else { x };
-                active[l] = go && !done;
-            }
-            if !active.iter().any(|&v| v) {
+            let x = lmin;
+            let f = ((x - c2) * x + c1) * x - c0;
+            let fp = (three * x - two * c2) * x + c1;
+            let stop = fp.is_nan() | fp.le(zero) | f.ge(zero);
+            let step = f / fp;
+            let next = x - step;
+            let done = (-step).le(Lanes::splat(1e-10) * next) | (-step).le(Lanes::splat(1e-14) * lmax);
+            let go = active & !stop;
+            lmin = Lanes::select(go, next, x);
+            active = go & !done;
+            if !active.any() {
                 break;
             }
         }
-        for l in 0..LANES {
-            scalar[l] |= active[l]; // not converged: the scalar path takes the closed form
-            lmin[l] = lmin[l].max(0.0);
-        }
+        scalar = scalar | active; // not converged: the scalar path takes the closed form
+        let lmin = lmin.max(zero);
         // Eigenvector: the longest cross product of two rows of (S - λI).
-        let mut u = [[0.0; LANES]; 3];
-        for l in 0..LANES {
-            let lm = lmin[l];
-            let r0 = [s[0][l] - lm, s[3][l], s[4][l]];
-            let r1 = [s[3][l], s[1][l] - lm, s[5][l]];
-            let r2 = [s[4][l], s[5][l], s[2][l] - lm];
-            let cands = [super::cross(r0, r1), super::cross(r0, r2), super::cross(r1, r2)];
-            let mut best = cands[0];
-            let mut bn = super::dot(best, best);
-            for cd in &cands[1..] {
-                let d = super::dot(*cd, *cd);
-                if d > bn {
-                    best = *cd;
-                    bn = d;
-                }
-            }
-            let scale2 = lmax[l].abs().max(f64::MIN_POSITIVE);
-            let floor = 1e-18 * scale2 * scale2 * scale2 * scale2;
-            scalar[l] |= bn <= floor || bn.is_nan();
-            let inv = 1.0 / bn.sqrt();
-            let mut v = [best[0] * inv, best[1] * inv, best[2] * inv];
-            let hd = h[0][l] * v[0] + h[1][l] * v[1] + h[2][l] * v[2];
-            if hd < 0.0 {
-                v = [-v[0], -v[1], -v[2]];
-            }
+        let r0 = [a00 - lmin, a01, a02];
+        let r1 = [a01, a11 - lmin, a12];
+        let r2 = [a02, a12, a22 - lmin];
+        let cands = [super::cross(r0, r1), super::cross(r0, r2), super::cross(r1, r2)];
+        let mut best = cands[0];
+        let mut bn = super::dot(best, best);
+        for cd in &cands[1..] {
+            let dd = super::dot(*cd, *cd);
+            let longer = dd.gt(bn);
             for k in 0..3 {
-                u[k][l] = v[k];
+                best[k] = Lanes::select(longer, cd[k], best[k]);
             }
+            bn = Lanes::select(longer, dd, bn);
         }
-        let mut m4 = [[0.0; LANES]; 15];
+        let scale2 = lmax.abs().max(Lanes::splat(f64::MIN_POSITIVE));
+        let floor = Lanes::splat(1e-18) * scale2 * scale2 * scale2 * scale2;
+        scalar = scalar | !bn.gt(floor); // a double eigenvalue (or NaN): the scalar path's fallback
+        let u = super::orient(super::scale(best, Lanes::splat(1.0) / bn.sqrt()), *h);
+        let mut m4 = [zero; 15];
         for (k, m) in m4.iter_mut().enumerate() {
-            let lo = self.load(i, F_Q4 + k, a0);
-            let top = hi(F_Q4 + k);
-            for l in 0..LANES {
-                m[l] = top - lo[l];
-            }
+            *m = d(F_Q4 + k);
         }
-        for l in 0..LANES {
-            let u = [u[0][l], u[1][l], u[2][l]];
-            let qql = [qq[0][l], qq[1][l], qq[2][l], qq[3][l], qq[4][l], qq[5][l]];
-            let il = inv[l];
-            let q2 = qql[0] + qql[1] + qql[2];
-            let rho2 = (q2 - super::quad(&qql, u)).max(0.0);
-            let kappa = if rho2 > 1e-12 * q2 { q2 / rho2 } else { 1.0 };
-            let m4: [f64; 15] = std::array::from_fn(|k| m4[k][l]);
-            let (q4, q2u2, u4) = super::quartic_terms(&m4, u);
-            let rho4 = q4 - 2.0 * q2u2 + u4;
-            let radial =
-                if rho2 > 0.0 { ((rho4 - rho2 * rho2 * il) / (4.0 * rho2 * il)).max(0.0) } else { 0.0 };
-            let sp = [sphi[0][l], sphi[1][l], sphi[2][l]];
-            let c1p = super::sub([stphi[0][l], stphi[1][l], stphi[2][l]], super::scale(sp, t1[l] * il));
-            let c2p = super::scale(
-                super::sub([st2phi[0][l], st2phi[1][l], st2phi[2][l]], super::scale(sp, t2[l] * il)),
-                0.5,
-            );
-            let mut cpp = [pp[0][l], pp[1][l], pp[2][l], pp[3][l], pp[4][l], pp[5][l]];
-            let o = super::sym_outer(sp, sp);
-            for k in 0..6 {
-                cpp[k] -= o[k] * il;
-            }
-            out.present[l] = cnt[l] > 0.0;
-            out.lmin[l] = lmin[l] + radial;
-            out.r2[l] = super::angle_weight(rho2, q2, il);
-            out.x[0][l] = c11[l];
-            out.x[1][l] = c12[l];
-            out.x[2][l] = c22[l];
-            out.x[3][l] = kappa * super::dot(c1p, u);
-            out.x[4][l] = kappa * super::dot(c2p, u);
-            out.ctt[l] = kappa * kappa * super::quad(&cpp, u);
-        }
+        let sums = CircleSums { qq, pp, m4, times, sphi, stphi, st2phi };
+        let t = super::circle_terms(&sums, lmin, u);
+        *out = MarkerLanes { present: cnt.gt(zero), lmin: t.lmin, r2: t.r2, x: t.x, ctt: t.ctt };
         // The scalar path for the lanes that need it (bit-identical by construction: it is the reference).
-        for l in 0..LANES {
-            if scalar[l] && valid[l] {
-                let a = a0 + l;
-                let hv: V3 = [h[0][l], h[1][l], h[2][l]];
-                match self.marker(a, b, i, hv) {
-                    None => out.present[l] = false,
-                    Some(f) => {
-                        out.present[l] = true;
-                        out.lmin[l] = f.lmin;
-                        out.r2[l] = f.r2;
-                        for k in 0..5 {
-                            out.x[k][l] = f.x[k];
+        let scalar = scalar & valid;
+        if scalar.any() {
+            for l in 0..LANES {
+                if scalar.get(l) {
+                    let hv: V3 = [h[0].0[l], h[1].0[l], h[2].0[l]];
+                    match self.marker(a0 + l, b, i, hv) {
+                        None => out.present.set(l, false),
+                        Some(f) => {
+                            out.present.set(l, true);
+                            out.lmin.0[l] = f.lmin;
+                            out.r2.0[l] = f.r2;
+                            for k in 0..5 {
+                                out.x[k].0[l] = f.x[k];
+                            }
+                            out.ctt.0[l] = f.ctt;
                         }
-                        out.ctt[l] = f.ctt;
                     }
                 }
             }
         }
     }
 
-    /// Sum and L∞ error of the edges `[a0 + l, b)` for the valid lanes (`a0` a multiple of LANES).
+    /// Sum and L∞ error of the edges `[a0 + l, b)` for the valid lanes (`a0` a multiple of LANES), as
+    /// [`Newton::errors`] sums them.
     #[inline(always)]
-    fn batch(
-        &self,
-        a0: usize,
-        b: usize,
-        valid: &[bool; LANES],
-        scratch: &mut Vec<MarkerLanes>,
-        sum: &mut L,
-        linf: &mut L,
-    ) {
+    fn batch(&self, a0: usize, b: usize, valid: Mask, scratch: &mut Vec<MarkerLanes>) -> (Lanes, Lanes) {
+        let zero = Lanes::splat(0.0);
         let h = self.h_lanes(a0, b);
         scratch.resize(self.m, MarkerLanes::default());
-        let mut acc = [[0.0; LANES]; 5];
+        let mut acc = [zero; 5];
         for (i, ml) in scratch.iter_mut().enumerate() {
             self.marker_lanes(a0, b, i, &h, valid, ml);
             for k in 0..5 {
-                for l in 0..LANES {
-                    if ml.present[l] {
-                        acc[k][l] += ml.x[k][l];
-                    }
-                }
+                acc[k] = Lanes::select(ml.present, acc[k] + ml.x[k], acc[k]);
             }
         }
-        let mut w = [0.0; LANES];
-        let mut tau = [0.0; LANES];
-        for l in 0..LANES {
-            (w[l], tau[l]) = shared_fit(&[[acc[0][l], acc[1][l], acc[2][l], acc[3][l], acc[4][l]]]);
-        }
-        *sum = splat(0.0);
-        *linf = splat(0.0);
+        let (w, tau) = shared_fit(&[acc]);
+        let (mut sum, mut linf) = (zero, zero);
         for ml in scratch.iter() {
-            for l in 0..LANES {
-                if ml.present[l] {
-                    let x = [ml.x[0][l], ml.x[1][l], ml.x[2][l], ml.x[3][l], ml.x[4][l]];
-                    let e = ml.lmin[l] + ml.r2[l] * angle_residual(&x, ml.ctt[l], w[l], tau[l]).max(0.0);
-                    sum[l] += e;
-                    linf[l] = linf[l].max(e.sqrt());
-                }
-            }
+            let e = ml.lmin + ml.r2 * angle_residual(&ml.x, ml.ctt, w, tau).max(zero);
+            sum = Lanes::select(ml.present, sum + e, sum);
+            linf = Lanes::select(ml.present, linf.max(e.sqrt()), linf);
         }
+        (sum, linf)
     }
 
-    /// `sum[j] = error(lo + j, b)` and, when asked, `linf[j] = error_linf(lo + j, b)`. On x86-64 CPUs
-    /// with AVX2 the same code is compiled a second time for 256-bit vectors and chosen at run time (no
-    /// fused multiply-adds either way, so both give the scalar path's numbers exactly).
+    /// `sum[j] = error(lo + j, b)` and, when asked, `linf[j] = error_linf(lo + j, b)`, by the fastest
+    /// [`Build`] this CPU runs.
     pub(super) fn column_impl(&self, b: usize, lo: usize, sum: &mut [f64], linf: Option<&mut [f64]>) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: `column_avx2` only requires AVX2, which the CPU was just found to have.
-            #[allow(unsafe_code)]
-            return unsafe { self.column_avx2(b, lo, sum, linf) };
+        self.column_build(Build::best(), b, lo, sum, linf);
+    }
+
+    /// [`Newton::column_impl`] by the given build; `false` (and nothing written) if the CPU lacks it.
+    pub(crate) fn column_build(
+        &self,
+        build: Build,
+        b: usize,
+        lo: usize,
+        sum: &mut [f64],
+        linf: Option<&mut [f64]>,
+    ) -> bool {
+        if !build.supported() {
+            return false;
         }
-        self.column_lanes(b, lo, sum, linf)
+        match build {
+            #[cfg(target_arch = "x86_64")]
+            Build::Avx512 => {
+                // SAFETY: `column_avx512` only requires AVX-512F, which `supported` found the CPU to have.
+                #[allow(unsafe_code)]
+                unsafe {
+                    self.column_avx512(b, lo, sum, linf)
+                }
+            }
+            #[cfg(target_arch = "x86_64")]
+            Build::Avx2 => {
+                // SAFETY: `column_avx2` only requires AVX2, which `supported` found the CPU to have.
+                #[allow(unsafe_code)]
+                unsafe {
+                    self.column_avx2(b, lo, sum, linf)
+                }
+            }
+            _ => self.column_lanes(b, lo, sum, linf),
+        }
+        true
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn column_avx2(&self, b: usize, lo: usize, sum: &mut [f64], linf: Option<&mut [f64]>) {
+        self.column_lanes(b, lo, sum, linf)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn column_avx512(&self, b: usize, lo: usize, sum: &mut [f64], linf: Option<&mut [f64]>) {
         self.column_lanes(b, lo, sum, linf)
     }
 
@@ -392,14 +352,13 @@ impl Newton {
         // Batches start on block boundaries; lanes outside lo..=hi are computed and dropped.
         let mut a0 = lo - lo % LANES;
         while a0 <= hi {
-            let valid: [bool; LANES] = std::array::from_fn(|l| a0 + l >= lo && a0 + l <= hi);
-            let (mut s, mut x) = ([0.0; LANES], [0.0; LANES]);
-            self.batch(a0, b, &valid, &mut scratch, &mut s, &mut x);
+            let valid = Mask::from_fn(|l| a0 + l >= lo && a0 + l <= hi);
+            let (s, x) = self.batch(a0, b, valid, &mut scratch);
             for l in 0..LANES {
-                if valid[l] {
-                    sum[a0 + l - lo] = s[l];
+                if valid.get(l) {
+                    sum[a0 + l - lo] = s.0[l];
                     if let Some(li) = linf.as_deref_mut() {
-                        li[a0 + l - lo] = x[l];
+                        li[a0 + l - lo] = x.0[l];
                     }
                 }
             }
