@@ -765,11 +765,7 @@ impl Newton {
     /// lanes read); the integer time sums beyond the count only for a marker with a gap.
     fn pref(&self, i: usize, f: usize) -> Acc {
         let v = |field: usize| self.at(i, field, f);
-        let mut s = Acc::default();
-        match self.tsum[i].as_ref() {
-            Some(ts) => s.t = ts[f],
-            None => s.t[0] = f as i128,
-        }
+        let mut s = Acc { t: self.tsum_at(i, f), ..Acc::default() };
         for k in 0..3 {
             s.q[k] = v(lanes::F_Q + k);
             s.phi[k] = v(lanes::F_PHI + k);
@@ -784,6 +780,16 @@ impl Newton {
             s.q4[k] = v(lanes::F_Q4 + k);
         }
         s
+    }
+
+    /// Marker `i`'s `Σ n^k` (k = 0..5) over the valid frames before boundary `f` (only the count for a
+    /// marker without a gap, whose time moments come from the table by length).
+    #[inline]
+    fn tsum_at(&self, i: usize, f: usize) -> [i128; 5] {
+        match self.tsum[i].as_ref() {
+            Some(ts) => ts[f],
+            None => [f as i128, 0, 0, 0, 0],
+        }
     }
 
     /// Marker `i`'s sums on `[a, b)` that both the model and its lower bound start from; `None` when the
@@ -898,8 +904,8 @@ impl Newton {
 
     /// `(C11, C12, C22, Σt, Σt², 1/L)` of marker `i`'s valid frames in `[a, b)` (`t = n - a`).
     fn time_moments(&self, a: usize, b: usize, i: usize) -> (f64, f64, f64, f64, f64, f64) {
-        let (lo, hi) = (&self.pref(i, a), &self.pref(i, b));
-        let cnt = hi.t[0] - lo.t[0];
+        let (lo, hi) = (self.tsum_at(i, a), self.tsum_at(i, b));
+        let cnt = hi[0] - lo[0];
         if cnt as usize == b - a {
             let j = self.n - (b - a);
             let t = |k: usize| self.times[k * (self.w + lanes::LANES) + j];
@@ -907,7 +913,7 @@ impl Newton {
         }
         let mut raw = [0i128; 5];
         for k in 0..5 {
-            raw[k] = hi.t[k] - lo.t[k];
+            raw[k] = hi[k] - lo[k];
         }
         let na = -(a as i128);
         let binom: [[i128; 5]; 5] =

@@ -60,6 +60,20 @@ impl Default for MarkerLanes {
     }
 }
 
+/// One marker's prefix sums at a column's end `b` (every field) and `Φ(b-1)`.
+struct End {
+    hi: [f64; FIELDS],
+    top: [f64; 3],
+}
+
+/// Field `f` of a marker's block (see [`Newton::block`]).
+#[inline(always)]
+fn field(blk: &[f64], f: usize) -> Lanes {
+    let mut out = [0.0; LANES];
+    out.copy_from_slice(&blk[f * LANES..(f + 1) * LANES]);
+    Lanes(out)
+}
+
 /// The builds of the column loop: the portable one, and on x86-64 the same code compiled again for
 /// 256-bit (AVX2) and 512-bit (AVX-512F) vectors, chosen at run time. None uses fused multiply-adds
 /// (Rust never contracts `a * b + c`), so all give the scalar path's numbers exactly.
@@ -94,13 +108,18 @@ impl Build {
 }
 
 impl Newton {
-    /// `field` of marker `i` at the LANES boundaries from `a0`, a multiple of LANES (one block's run).
+    /// Marker `i`'s block of every field at the LANES boundaries from `a0`, a multiple of LANES.
     #[inline(always)]
-    fn load(&self, i: usize, field: usize, a0: usize) -> Lanes {
-        let base = slot(self.blocks, i, field, a0);
-        let mut out = [0.0; LANES];
-        out.copy_from_slice(&self.cols[base..base + LANES]);
-        Lanes(out)
+    fn block(&self, i: usize, a0: usize) -> &[f64] {
+        &self.cols[slot(self.blocks, i, 0, a0)..][..FIELDS * LANES]
+    }
+
+    /// Marker `i`'s fields at the column's end `b` (read once per column, not per batch), and `Φ(b-1)`.
+    fn end(&self, i: usize, b: usize) -> End {
+        End {
+            hi: std::array::from_fn(|f| self.at(i, f, b)),
+            top: std::array::from_fn(|k| self.at(i, F_PHI_AT + k, b - 1)),
+        }
     }
 
     #[inline(always)]
@@ -110,12 +129,12 @@ impl Newton {
 
     /// Net rotation `h` (sum over markers of `Φ(b-1) - Φ(a)`) per lane.
     #[inline(always)]
-    fn h_lanes(&self, a0: usize, b: usize) -> [Lanes; 3] {
+    fn h_lanes(&self, a0: usize, ends: &[End]) -> [Lanes; 3] {
         let mut h = [Lanes::splat(0.0); 3];
-        for i in 0..self.m {
+        for (i, end) in ends.iter().enumerate() {
+            let blk = self.block(i, a0);
             for (k, hk) in h.iter_mut().enumerate() {
-                let top = Lanes::splat(self.at(i, F_PHI_AT + k, b - 1));
-                *hk = *hk + (top - self.load(i, F_PHI_AT + k, a0));
+                *hk = *hk + (Lanes::splat(end.top[k]) - field(blk, F_PHI_AT + k));
             }
         }
         h
@@ -124,18 +143,21 @@ impl Newton {
     /// Marker `i` on the edges `[a0 + l, b)`, l < LANES, for the lanes marked valid (`a0 + l < b`; the
     /// others compute garbage that is never used). The operations of [`Newton::marker`] lane by lane.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn marker_lanes(
         &self,
         a0: usize,
         b: usize,
         i: usize,
+        end: &End,
         h: &[Lanes; 3],
         valid: Mask,
         out: &mut MarkerLanes,
     ) {
         let (zero, two, three) = (Lanes::splat(0.0), Lanes::splat(2.0), Lanes::splat(3.0));
+        let blk = self.block(i, a0);
         // The sum over `[a0 + l, b)` of field `f`: prefix at `b` less prefix at `a0 + l`.
-        let d = |f: usize| Lanes::splat(self.at(i, f, b)) - self.load(i, f, a0);
+        let d = |f: usize| Lanes::splat(end.hi[f]) - field(blk, f);
         let cnt = d(F_CNT);
         let (mut len, mut af) = ([0.0; LANES], [0.0; LANES]);
         for l in 0..LANES {
@@ -143,8 +165,8 @@ impl Newton {
             af[l] = (a0 + l) as f64;
         }
         let (len, af) = (Lanes(len), Lanes(af));
-        // Lanes the straight-line path cannot take: no sample at all (the marker is absent there).
-        let mut scalar = valid & cnt.eq(zero);
+        // Lanes the straight-line path cannot take (found below).
+        let mut scalar = Mask::splat(false);
         let gappy = valid & !cnt.eq(len);
         // Time moments, no gap (tabulated per length; lengths fall as the lane rises).
         // Lanes past `b` read the zero padding (their length is not positive).
@@ -243,7 +265,8 @@ impl Newton {
         let t = super::circle_terms(&sums, lmin, u);
         *out = MarkerLanes { present: cnt.gt(zero), lmin: t.lmin, r2: t.r2, x: t.x, ctt: t.ctt };
         // The scalar path for the lanes that need it (bit-identical by construction: it is the reference).
-        let scalar = scalar & valid;
+        // (A lane with no sample needs no scalar call: the marker is absent there, as `marker` finds.)
+        let scalar = scalar & valid & cnt.gt(zero);
         if scalar.any() {
             for l in 0..LANES {
                 if scalar.get(l) {
@@ -268,13 +291,19 @@ impl Newton {
     /// Sum and L∞ error of the edges `[a0 + l, b)` for the valid lanes (`a0` a multiple of LANES), as
     /// [`Newton::errors`] sums them.
     #[inline(always)]
-    fn batch(&self, a0: usize, b: usize, valid: Mask, scratch: &mut Vec<MarkerLanes>) -> (Lanes, Lanes) {
+    fn batch(
+        &self,
+        a0: usize,
+        b: usize,
+        valid: Mask,
+        ends: &[End],
+        scratch: &mut [MarkerLanes],
+    ) -> (Lanes, Lanes) {
         let zero = Lanes::splat(0.0);
-        let h = self.h_lanes(a0, b);
-        scratch.resize(self.m, MarkerLanes::default());
+        let h = self.h_lanes(a0, ends);
         let mut acc = [zero; 5];
-        for (i, ml) in scratch.iter_mut().enumerate() {
-            self.marker_lanes(a0, b, i, &h, valid, ml);
+        for (i, (ml, end)) in scratch.iter_mut().zip(ends).enumerate() {
+            self.marker_lanes(a0, b, i, end, &h, valid, ml);
             for k in 0..5 {
                 acc[k] = Lanes::select(ml.present, acc[k] + ml.x[k], acc[k]);
             }
@@ -348,12 +377,13 @@ impl Newton {
             return;
         }
         let hi = lo + count - 1;
-        let mut scratch = Vec::with_capacity(self.m);
+        let ends: Vec<End> = (0..self.m).map(|i| self.end(i, b)).collect();
+        let mut scratch = vec![MarkerLanes::default(); self.m];
         // Batches start on block boundaries; lanes outside lo..=hi are computed and dropped.
         let mut a0 = lo - lo % LANES;
         while a0 <= hi {
             let valid = Mask::from_fn(|l| a0 + l >= lo && a0 + l <= hi);
-            let (s, x) = self.batch(a0, b, valid, &mut scratch);
+            let (s, x) = self.batch(a0, b, valid, &ends, &mut scratch);
             for l in 0..LANES {
                 if valid.get(l) {
                     sum[a0 + l - lo] = s.0[l];
