@@ -5,11 +5,12 @@
 //! each lane performs exactly the floating-point operations of the scalar [`Newton::marker`] and
 //! [`Newton::errors`], in the same order, by construction; branches are per-lane selects that compute
 //! both sides. Only the plane's eigenvalue iteration is written out here lane by lane (the scalar
-//! `plane_normal` breaks out of its loop), mirroring it operation for operation. A column is thus
-//! bit-identical to calling [`Cost::error`](crate::segment::cost::Cost::error) edge by edge (a test holds every build to that). A gap inside
-//! a segment only swaps in that lane's exact integer time moments; lanes that need one of the scalar
-//! path's rare branches (no sample, a nearly double smallest eigenvalue, a degenerate plane normal) are
-//! recomputed by the scalar path itself.
+//! `plane_normal` breaks out of its loop), mirroring it operation for operation, with its closed form
+//! for the lanes that do not converge. A column is thus bit-identical to calling
+//! [`Cost::error`](crate::segment::cost::Cost::error) edge by edge (a test holds every build to that).
+//! A gap inside a segment only swaps in that lane's exact integer time moments; the lanes that need the
+//! scalar path's rare branch (a degenerate plane normal: a double smallest eigenvalue, as for one or two
+//! samples) are recomputed by the scalar path itself.
 //!
 //! The same code is compiled three times ([`Build`]): portable, and on x86-64 for AVX2 (two registers a
 //! batch) and AVX-512F (one), the fastest the CPU has chosen at run time.
@@ -19,7 +20,7 @@
 //! fall outside the column are computed and dropped.
 
 use super::real::{Lanes, Mask, Real};
-use super::{CircleSums, Newton, V3, angle_residual, shared_fit};
+use super::{CircleSums, Newton, Sym, V3, angle_residual, shared_fit};
 
 /// Edges per batch: one AVX-512 register of `f64`, two AVX2 ones.
 pub(super) const LANES: usize = 8;
@@ -236,7 +237,15 @@ impl Newton {
                 break;
             }
         }
-        scalar = scalar | active; // not converged: the scalar path takes the closed form
+        if active.any() {
+            // Not converged (a nearly double smallest root): the closed form, as `plane_normal` takes it.
+            for l in 0..LANES {
+                if active.get(l) {
+                    let sl: Sym = [s[0].0[l], s[1].0[l], s[2].0[l], s[3].0[l], s[4].0[l], s[5].0[l]];
+                    lmin.0[l] = super::smallest_eigenvalue_closed_form(&sl);
+                }
+            }
+        }
         let lmin = lmin.max(zero);
         // Eigenvector: the longest cross product of two rows of (S - λI).
         let r0 = [a00 - lmin, a01, a02];
