@@ -345,25 +345,27 @@ impl Newton {
         if !build.supported() {
             return false;
         }
+        #[cfg(target_arch = "x86_64")]
         match build {
-            #[cfg(target_arch = "x86_64")]
             Build::Avx512 => {
                 // SAFETY: `column_avx512` only requires AVX-512F, which `supported` found the CPU to have.
                 #[allow(unsafe_code)]
                 unsafe {
                     self.column_avx512(b, lo, sum, linf)
-                }
+                };
+                return true;
             }
-            #[cfg(target_arch = "x86_64")]
             Build::Avx2 => {
                 // SAFETY: `column_avx2` only requires AVX2, which `supported` found the CPU to have.
                 #[allow(unsafe_code)]
                 unsafe {
                     self.column_avx2(b, lo, sum, linf)
-                }
+                };
+                return true;
             }
-            _ => self.column_lanes(b, lo, sum, linf),
+            Build::Portable => {}
         }
+        self.column_lanes(b, lo, sum, linf);
         true
     }
 
