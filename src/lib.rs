@@ -7,8 +7,9 @@
 //! Readers know nothing of segmentation; solvers nothing of formats; writers nothing of how a segment was
 //! found.
 //!
-//! No `unsafe` anywhere but one audited line: calling the AVX2 build of the newton cost's inner loop
-//! after the CPU was found to have AVX2 (`segment::newton`, lanes).
+//! No `unsafe` anywhere but the audited calls of the AVX2 and AVX-512F builds of two inner loops (the
+//! newton cost's column in `segment::newton`, the K-link min-plus scan in `segment::solve`), each made
+//! after the CPU was found to have that feature.
 #![deny(unsafe_code)]
 
 pub mod analysis;

@@ -44,6 +44,14 @@ pub trait Cost: Sync {
         }
     }
 
+    /// [`Cost::column`] for a solver that needs no edge costing more than a threshold per start,
+    /// `t[j]` for the edge from `lo + j`: `out[j]` is `error(lo + j, b)` wherever that is at most
+    /// `t[j]`, and otherwise any number above `t[j]`. Models override it to stop work on an edge once
+    /// it is known to cost more.
+    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], _t: &[f64]) {
+        self.column(b, lo, out);
+    }
+
     /// [`Cost::column`] for [`Cost::error_both`]: `(sum[j], linf[j]) = error_both(lo + j, b)`.
     fn column_both(&self, b: usize, lo: usize, sum: &mut [f64], linf: &mut [f64]) {
         for (j, (s, l)) in sum.iter_mut().zip(linf.iter_mut()).enumerate() {
@@ -106,6 +114,9 @@ impl<C: Cost + ?Sized> Cost for &C {
     }
     fn lower_bound(&self, a: usize, b: usize) -> Option<(f64, f64)> {
         (**self).lower_bound(a, b)
+    }
+    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], t: &[f64]) {
+        (**self).column_within(b, lo, out, t)
     }
     fn is_zero(&self) -> bool {
         (**self).is_zero()

@@ -560,6 +560,8 @@ pub struct Newton {
     /// Per marker: the out-of-plane error `λ_min(S)` of the whole take (plus rounding), which no
     /// segment's exceeds.
     plane_max: Vec<f64>,
+    /// The markers by decreasing whole-take spread, the order in which a cut column computes them.
+    order: Vec<usize>,
 }
 
 /// The weights `β` tried by [`Newton::marker_lower_bound`].
@@ -758,7 +760,20 @@ impl Newton {
                 smallest_eigenvalue_closed_form(&s).max(0.0) * (1.0 + 1e-7) + 1e-9 * size
             })
             .collect();
-        Newton { n, m, tsum, phi, w, blocks, cols, times, qmin2, plane_max }
+        // The markers that move most (whole-take scatter, weighted like the angle term by |q|²) first:
+        // a column cut at a threshold stops after as few of them as it can.
+        let spread = |i: usize| {
+            let hi = &cur[i];
+            let cnt = hi.t[0] as f64;
+            if cnt == 0.0 {
+                return 0.0;
+            }
+            let q = hi.q;
+            (hi.qq[0] + hi.qq[1] + hi.qq[2]) - dot(q, q) / cnt
+        };
+        let mut order: Vec<usize> = (0..m).collect();
+        order.sort_by(|&x, &y| spread(y).total_cmp(&spread(x)));
+        Newton { n, m, tsum, phi, w, blocks, cols, times, qmin2, plane_max, order }
     }
 
     /// Marker `i`'s prefix sums at boundary `f`, read back from the blocked table (the same numbers the
@@ -1002,7 +1017,11 @@ impl Cost for Newton {
     }
 
     fn column(&self, b: usize, lo: usize, out: &mut [f64]) {
-        self.column_impl(b, lo, out, None);
+        self.column_impl(b, lo, out, None, None);
+    }
+
+    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], t: &[f64]) {
+        self.column_impl(b, lo, out, None, Some(t));
     }
 
     fn is_zero(&self) -> bool {
@@ -1021,7 +1040,7 @@ impl Cost for Newton {
     }
 
     fn column_both(&self, b: usize, lo: usize, sum: &mut [f64], linf: &mut [f64]) {
-        self.column_impl(b, lo, sum, Some(linf));
+        self.column_impl(b, lo, sum, Some(linf), None);
     }
 
     fn params(&self, a: usize, b: usize) -> Vec<f64> {

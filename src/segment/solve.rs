@@ -285,6 +285,7 @@ fn k_link_table_within<C: Cost + ?Sized>(
     }
     let mut col = vec![0.0f64; w];
     let mut frontier = within.map(|t| Frontier::new(t, false));
+    let cut = within.map(|u| vec![u; w]).unwrap_or_default();
     for b in minl..=n {
         let lo = b.saturating_sub(maxl);
         let hi = b - minl;
@@ -298,7 +299,12 @@ fn k_link_table_within<C: Cost + ?Sized>(
         if lo > hi_c {
             continue;
         }
-        cost.column(b, lo, &mut col[lo..=hi_c]);
+        match within {
+            // No edge costing more than U is on a path costing at most U: the model may stop on those
+            // early (any number above U will do).
+            Some(_) => cost.column_within(b, lo, &mut col[lo..=hi_c], &cut[lo..=hi_c]),
+            None => cost.column(b, lo, &mut col[lo..=hi_c]),
+        }
         Column { b, n, kmax, minl, maxl, lo, hi: hi_c, col: &col }.relax(&mut opt, &mut arg);
     }
     Ok(KLinkTable { n, kmax, opt, arg })
@@ -533,6 +539,21 @@ impl<'a, C: Cost + ?Sized> Cached<'a, C> {
     }
 }
 
+impl<C: Cost + ?Sized> Cached<'_, C> {
+    /// A column whose starts below `b - band` go to `far` (the model), the rest read back.
+    fn split_column(&self, b: usize, lo: usize, out: &mut [f64], far: impl FnOnce(&mut [f64])) {
+        let split = b.saturating_sub(self.band).saturating_sub(lo).min(out.len());
+        let (f, near) = out.split_at_mut(split);
+        if !f.is_empty() {
+            far(f);
+        }
+        if !near.is_empty() {
+            let start = b * self.band + lo + split + self.band - b;
+            near.copy_from_slice(&self.e[start..start + near.len()]);
+        }
+    }
+}
+
 impl<C: Cost + ?Sized> Cost for Cached<'_, C> {
     fn len(&self) -> usize {
         self.inner.len()
@@ -545,16 +566,10 @@ impl<C: Cost + ?Sized> Cost for Cached<'_, C> {
         }
     }
     fn column(&self, b: usize, lo: usize, out: &mut [f64]) {
-        // Starts below `b - band` go to the model, the rest are read back.
-        let split = b.saturating_sub(self.band).saturating_sub(lo).min(out.len());
-        let (far, near) = out.split_at_mut(split);
-        if !far.is_empty() {
-            self.inner.column(b, lo, far);
-        }
-        if !near.is_empty() {
-            let start = b * self.band + lo + split + self.band - b;
-            near.copy_from_slice(&self.e[start..start + near.len()]);
-        }
+        self.split_column(b, lo, out, |far| self.inner.column(b, lo, far));
+    }
+    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], t: &[f64]) {
+        self.split_column(b, lo, out, |far| self.inner.column_within(b, lo, far, &t[..far.len()]));
     }
     fn error_linf(&self, a: usize, b: usize) -> f64 {
         self.inner.error_linf(a, b)

@@ -54,6 +54,23 @@ struct MarkerLanes {
     ctt: Lanes,
 }
 
+impl MarkerLanes {
+    /// At most this marker's error on each lane, whatever the shared `ω, τ`: `lmin` plus `r2` times
+    /// the least angle residual over every `(ω, τ)` (the marker's own fit), less a margin for rounding
+    /// far above the difference in operation order; `lmin` alone where that fit is ill-conditioned.
+    #[inline(always)]
+    fn lower_bound(&self) -> Lanes {
+        let [x0, x1, x2, x3, x4] = self.x;
+        let zero = Lanes::splat(0.0);
+        let det = x0 * x2 - x1 * x1;
+        let fit = (x2 * x3 * x3 - Lanes::splat(2.0) * x1 * x3 * x4 + x0 * x4 * x4) / det;
+        let own = (self.ctt - fit - Lanes::splat(1e-9) * self.ctt).max(zero);
+        let ok = det.gt(Lanes::splat(1e-6) * x0 * x2);
+        let angle = Lanes::select(ok, self.r2 * own, zero);
+        (self.lmin + angle) * Lanes::splat(1.0 - 1e-9)
+    }
+}
+
 impl Default for MarkerLanes {
     fn default() -> Self {
         let z = Lanes::splat(0.0);
@@ -307,12 +324,27 @@ impl Newton {
         valid: Mask,
         ends: &[End],
         scratch: &mut [MarkerLanes],
+        cut: Option<Lanes>,
     ) -> (Lanes, Lanes) {
         let zero = Lanes::splat(0.0);
         let h = self.h_lanes(a0, ends);
+        // With a cut, the markers go by decreasing spread, and once every lane's lower bound so far
+        // (out-of-plane and radial error, plus each marker's own best angle fit, which the shared fit
+        // can only exceed) is above the cut, the rest are skipped and that bound is the answer.
+        let mut bound = zero;
+        for &i in &self.order {
+            self.marker_lanes(a0, b, i, &ends[i], &h, valid, &mut scratch[i]);
+            if let Some(t) = cut {
+                let ml = &scratch[i];
+                bound = Lanes::select(ml.present, bound + ml.lower_bound(), bound);
+                let above = bound.gt(t);
+                if (0..LANES).all(|l| !valid.get(l) || above.get(l)) {
+                    return (bound, bound);
+                }
+            }
+        }
         let mut acc = [zero; 5];
-        for (i, (ml, end)) in scratch.iter_mut().zip(ends).enumerate() {
-            self.marker_lanes(a0, b, i, end, &h, valid, ml);
+        for ml in scratch.iter() {
             for k in 0..5 {
                 acc[k] = Lanes::select(ml.present, acc[k] + ml.x[k], acc[k]);
             }
@@ -329,8 +361,17 @@ impl Newton {
 
     /// `sum[j] = error(lo + j, b)` and, when asked, `linf[j] = error_linf(lo + j, b)`, by the fastest
     /// [`Build`] this CPU runs.
-    pub(super) fn column_impl(&self, b: usize, lo: usize, sum: &mut [f64], linf: Option<&mut [f64]>) {
-        self.column_build(Build::best(), b, lo, sum, linf);
+    /// With `cut = Some(t)` (and no `linf`), the edge from `lo + j` costing more than `t[j]` may
+    /// instead get any number above `t[j]` (`Cost::column_within`).
+    pub(super) fn column_impl(
+        &self,
+        b: usize,
+        lo: usize,
+        sum: &mut [f64],
+        linf: Option<&mut [f64]>,
+        cut: Option<&[f64]>,
+    ) {
+        self.column_build(Build::best(), b, lo, sum, linf, cut);
     }
 
     /// [`Newton::column_impl`] by the given build; `false` (and nothing written) if the CPU lacks it.
@@ -341,6 +382,7 @@ impl Newton {
         lo: usize,
         sum: &mut [f64],
         linf: Option<&mut [f64]>,
+        cut: Option<&[f64]>,
     ) -> bool {
         if !build.supported() {
             return false;
@@ -351,7 +393,7 @@ impl Newton {
                 // SAFETY: `column_avx512` only requires AVX-512F, which `supported` found the CPU to have.
                 #[allow(unsafe_code)]
                 unsafe {
-                    self.column_avx512(b, lo, sum, linf)
+                    self.column_avx512(b, lo, sum, linf, cut)
                 };
                 return true;
             }
@@ -359,30 +401,52 @@ impl Newton {
                 // SAFETY: `column_avx2` only requires AVX2, which `supported` found the CPU to have.
                 #[allow(unsafe_code)]
                 unsafe {
-                    self.column_avx2(b, lo, sum, linf)
+                    self.column_avx2(b, lo, sum, linf, cut)
                 };
                 return true;
             }
             Build::Portable => {}
         }
-        self.column_lanes(b, lo, sum, linf);
+        self.column_lanes(b, lo, sum, linf, cut);
         true
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn column_avx2(&self, b: usize, lo: usize, sum: &mut [f64], linf: Option<&mut [f64]>) {
-        self.column_lanes(b, lo, sum, linf)
+    fn column_avx2(
+        &self,
+        b: usize,
+        lo: usize,
+        sum: &mut [f64],
+        linf: Option<&mut [f64]>,
+        cut: Option<&[f64]>,
+    ) {
+        self.column_lanes(b, lo, sum, linf, cut)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    fn column_avx512(&self, b: usize, lo: usize, sum: &mut [f64], linf: Option<&mut [f64]>) {
-        self.column_lanes(b, lo, sum, linf)
+    fn column_avx512(
+        &self,
+        b: usize,
+        lo: usize,
+        sum: &mut [f64],
+        linf: Option<&mut [f64]>,
+        cut: Option<&[f64]>,
+    ) {
+        self.column_lanes(b, lo, sum, linf, cut)
     }
 
     #[inline(always)]
-    fn column_lanes(&self, b: usize, lo: usize, sum: &mut [f64], mut linf: Option<&mut [f64]>) {
+    fn column_lanes(
+        &self,
+        b: usize,
+        lo: usize,
+        sum: &mut [f64],
+        mut linf: Option<&mut [f64]>,
+        cut: Option<&[f64]>,
+    ) {
+        let cut = if linf.is_some() { None } else { cut };
         let count = sum.len();
         if count == 0 {
             return;
@@ -394,7 +458,9 @@ impl Newton {
         let mut a0 = lo - lo % LANES;
         while a0 <= hi {
             let valid = Mask::from_fn(|l| a0 + l >= lo && a0 + l <= hi);
-            let (s, x) = self.batch(a0, b, valid, &ends, &mut scratch);
+            let t =
+                cut.map(|t| Lanes(std::array::from_fn(|l| if valid.get(l) { t[a0 + l - lo] } else { 0.0 })));
+            let (s, x) = self.batch(a0, b, valid, &ends, &mut scratch, t);
             for l in 0..LANES {
                 if valid.get(l) {
                     sum[a0 + l - lo] = s.0[l];
