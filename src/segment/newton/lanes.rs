@@ -54,6 +54,17 @@ struct MarkerLanes {
     ctt: Lanes,
 }
 
+/// What a batch is asked for.
+#[derive(Clone, Copy)]
+enum Want {
+    /// Sum and L∞ error.
+    Both,
+    /// The sum alone.
+    Sum,
+    /// The sum where it is at most the lane's threshold, any number above it elsewhere.
+    SumWithin(Lanes),
+}
+
 impl MarkerLanes {
     /// At most this marker's error on each lane, whatever the shared `ω, τ`: `lmin` plus `r2` times
     /// the least angle residual over every `(ω, τ)` (the marker's own fit), less a margin for rounding
@@ -314,8 +325,8 @@ impl Newton {
         }
     }
 
-    /// Sum and L∞ error of the edges `[a0 + l, b)` for the valid lanes (`a0` a multiple of LANES), as
-    /// [`Newton::errors`] sums them.
+    /// Sum and (for [`Want::Both`], else zeros) L∞ error of the edges `[a0 + l, b)` for the valid lanes
+    /// (`a0` a multiple of LANES), as [`Newton::errors`] sums them.
     #[inline(always)]
     fn batch(
         &self,
@@ -324,7 +335,7 @@ impl Newton {
         valid: Mask,
         ends: &[End],
         scratch: &mut [MarkerLanes],
-        cut: Option<Lanes>,
+        want: Want,
     ) -> (Lanes, Lanes) {
         let zero = Lanes::splat(0.0);
         let h = self.h_lanes(a0, ends);
@@ -334,7 +345,7 @@ impl Newton {
         let mut bound = zero;
         for &i in &self.order {
             self.marker_lanes(a0, b, i, &ends[i], &h, valid, &mut scratch[i]);
-            if let Some(t) = cut {
+            if let Want::SumWithin(t) = want {
                 let ml = &scratch[i];
                 bound = Lanes::select(ml.present, bound + ml.lower_bound(), bound);
                 let above = bound.gt(t);
@@ -354,7 +365,9 @@ impl Newton {
         for ml in scratch.iter() {
             let e = ml.lmin + ml.r2 * angle_residual(&ml.x, ml.ctt, w, tau).max(zero);
             sum = Lanes::select(ml.present, sum + e, sum);
-            linf = Lanes::select(ml.present, linf.max(e.sqrt()), linf);
+            if matches!(want, Want::Both) {
+                linf = Lanes::select(ml.present, linf.max(e.sqrt()), linf);
+            }
         }
         (sum, linf)
     }
@@ -446,7 +459,6 @@ impl Newton {
         mut linf: Option<&mut [f64]>,
         cut: Option<&[f64]>,
     ) {
-        let cut = if linf.is_some() { None } else { cut };
         let count = sum.len();
         if count == 0 {
             return;
@@ -458,9 +470,14 @@ impl Newton {
         let mut a0 = lo - lo % LANES;
         while a0 <= hi {
             let valid = Mask::from_fn(|l| a0 + l >= lo && a0 + l <= hi);
-            let t =
-                cut.map(|t| Lanes(std::array::from_fn(|l| if valid.get(l) { t[a0 + l - lo] } else { 0.0 })));
-            let (s, x) = self.batch(a0, b, valid, &ends, &mut scratch, t);
+            let want = match (&linf, cut) {
+                (Some(_), _) => Want::Both,
+                (None, Some(t)) => Want::SumWithin(Lanes(std::array::from_fn(|l| {
+                    if valid.get(l) { t[a0 + l - lo] } else { 0.0 }
+                }))),
+                (None, None) => Want::Sum,
+            };
+            let (s, x) = self.batch(a0, b, valid, &ends, &mut scratch, want);
             for l in 0..LANES {
                 if valid.get(l) {
                     sum[a0 + l - lo] = s.0[l];
