@@ -105,6 +105,9 @@ struct Column<'a> {
     lo: usize,
     hi: usize,
     col: &'a [f64],
+    /// Behind an upper bound U: per layer, the first and last boundary whose value is at most U (no
+    /// other start extends a path that stays within U); empty without one.
+    live: &'a [(usize, usize)],
 }
 
 impl Column<'_> {
@@ -141,7 +144,7 @@ impl Column<'_> {
 
     #[inline(always)]
     fn relax_lanes<const W: usize>(&self, opt: &mut [f64], arg: &mut [u32]) {
-        let Column { b, n, kmax, minl, maxl, lo, hi, col } = *self;
+        let Column { b, n, kmax, minl, maxl, lo, hi, col, live } = *self;
         let w = n + 1;
         let k_hi = (b / minl).min(kmax);
         let k_lo = b.div_ceil(maxl).max(1);
@@ -149,8 +152,10 @@ impl Column<'_> {
             if k == kmax && b != n {
                 continue; // the last layer is only read at N
             }
-            let a0 = lo.max((k - 1) * minl);
-            let a1 = hi.min((k - 1).saturating_mul(maxl));
+            let (mut a0, mut a1) = (lo.max((k - 1) * minl), hi.min((k - 1).saturating_mul(maxl)));
+            if let Some(&(first, last)) = live.get(k - 1) {
+                (a0, a1) = (a0.max(first), a1.min(last));
+            }
             if a0 > a1 {
                 continue;
             }
@@ -286,6 +291,11 @@ fn k_link_table_within<C: Cost + ?Sized>(
     let mut col = vec![0.0f64; w];
     let mut frontier = within.map(|t| Frontier::new(t, false));
     let cut = within.map(|u| vec![u; w]).unwrap_or_default();
+    // Layer 0 is live at boundary 0 only; the others become live as their values come in under U.
+    let mut live: Vec<(usize, usize)> = match within {
+        Some(_) => (0..kmax).map(|k| if k == 0 { (0, 0) } else { (usize::MAX, 0) }).collect(),
+        None => Vec::new(),
+    };
     for b in minl..=n {
         let lo = b.saturating_sub(maxl);
         let hi = b - minl;
@@ -305,7 +315,14 @@ fn k_link_table_within<C: Cost + ?Sized>(
             Some(_) => cost.column_within(b, lo, &mut col[lo..=hi_c], &cut[lo..=hi_c]),
             None => cost.column(b, lo, &mut col[lo..=hi_c]),
         }
-        Column { b, n, kmax, minl, maxl, lo, hi: hi_c, col: &col }.relax(&mut opt, &mut arg);
+        Column { b, n, kmax, minl, maxl, lo, hi: hi_c, col: &col, live: &live }.relax(&mut opt, &mut arg);
+        if let Some(u) = within {
+            for (k, span) in live.iter_mut().enumerate() {
+                if opt[k * w + b] <= u {
+                    *span = (span.0.min(b), b);
+                }
+            }
+        }
     }
     Ok(KLinkTable { n, kmax, opt, arg })
 }
