@@ -20,7 +20,9 @@
 //! exceeds the value of the shortest candidate; the K-link solver, on a long take, first solves with
 //! segments of at most twice the mean length (an upper bound U on OPT(K)) and then skips every edge
 //! whose bound exceeds U; the short edges of the first pass are kept ([`Cached`]) and read back by the
-//! second. No edge of a path costing at most U costs more than U, so all three give
+//! second, which also asks the model for its columns cut at U ([`Cost::column_within`]: an edge above U
+//! may come back as any number above U, so the model can stop early on it) and scans, per layer, only
+//! the boundaries whose value in the layer below is at most U. No edge of a path costing at most U costs more than U, so all three give
 //! exactly the unpruned answer, boundary for boundary (`tests::pruned_solvers_give_the_unpruned_answers`).
 //! A cost that is zero everywhere ([`Cost::is_zero`]) gets its K-link table filled without a scan.
 //!
