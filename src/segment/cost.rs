@@ -44,11 +44,10 @@ pub trait Cost: Sync {
         }
     }
 
-    /// [`Cost::column`] for a solver that needs no edge costing more than a threshold per start,
-    /// `t[j]` for the edge from `lo + j`: `out[j]` is `error(lo + j, b)` wherever that is at most
-    /// `t[j]`, and otherwise any number above `t[j]`. Models override it to stop work on an edge once
-    /// it is known to cost more.
-    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], _t: &[f64]) {
+    /// [`Cost::column`] for a solver that needs no edge costing more than `t`: `out[j]` is
+    /// `error(lo + j, b)` wherever that is at most `t`, and otherwise any number above `t`. Models
+    /// override it to stop work on an edge once it is known to cost more.
+    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], _t: f64) {
         self.column(b, lo, out);
     }
 
@@ -115,7 +114,7 @@ impl<C: Cost + ?Sized> Cost for &C {
     fn lower_bound(&self, a: usize, b: usize) -> Option<(f64, f64)> {
         (**self).lower_bound(a, b)
     }
-    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], t: &[f64]) {
+    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], t: f64) {
         (**self).column_within(b, lo, out, t)
     }
     fn is_zero(&self) -> bool {

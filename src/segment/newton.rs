@@ -1020,7 +1020,7 @@ impl Cost for Newton {
         self.column_impl(b, lo, out, None, None);
     }
 
-    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], t: &[f64]) {
+    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], t: f64) {
         self.column_impl(b, lo, out, None, Some(t));
     }
 

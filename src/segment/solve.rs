@@ -22,8 +22,9 @@
 //! whose bound exceeds U; the short edges of the first pass are kept ([`Cached`]) and read back by the
 //! second, which also asks the model for its columns cut at U ([`Cost::column_within`]: an edge above U
 //! may come back as any number above U, so the model can stop early on it) and scans, per layer, only
-//! the boundaries whose value in the layer below is at most U. No edge of a path costing at most U costs more than U, so all three give
-//! exactly the unpruned answer, boundary for boundary (`tests::pruned_solvers_give_the_unpruned_answers`).
+//! the boundaries whose value in the layer below is at most U. No edge of a path costing at most U
+//! costs more than U, so all three give exactly the unpruned answer, boundary for boundary
+//! (`tests::pruned_solvers_give_the_unpruned_answers`).
 //! A cost that is zero everywhere ([`Cost::is_zero`]) gets its K-link table filled without a scan.
 //!
 //! Ties are broken toward the earliest boundary, as ruptures does. What it does not do: no model, no I/O.
@@ -292,7 +293,6 @@ fn k_link_table_within<C: Cost + ?Sized>(
     }
     let mut col = vec![0.0f64; w];
     let mut frontier = within.map(|t| Frontier::new(t, false));
-    let cut = within.map(|u| vec![u; w]).unwrap_or_default();
     // Layer 0 is live at boundary 0 only; the others become live as their values come in under U.
     let mut live: Vec<(usize, usize)> = match within {
         Some(_) => (0..kmax).map(|k| if k == 0 { (0, 0) } else { (usize::MAX, 0) }).collect(),
@@ -314,7 +314,7 @@ fn k_link_table_within<C: Cost + ?Sized>(
         match within {
             // No edge costing more than U is on a path costing at most U: the model may stop on those
             // early (any number above U will do).
-            Some(_) => cost.column_within(b, lo, &mut col[lo..=hi_c], &cut[lo..=hi_c]),
+            Some(u) => cost.column_within(b, lo, &mut col[lo..=hi_c], u),
             None => cost.column(b, lo, &mut col[lo..=hi_c]),
         }
         Column { b, n, kmax, minl, maxl, lo, hi: hi_c, col: &col, live: &live }.relax(&mut opt, &mut arg);
@@ -587,8 +587,8 @@ impl<C: Cost + ?Sized> Cost for Cached<'_, C> {
     fn column(&self, b: usize, lo: usize, out: &mut [f64]) {
         self.split_column(b, lo, out, |far| self.inner.column(b, lo, far));
     }
-    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], t: &[f64]) {
-        self.split_column(b, lo, out, |far| self.inner.column_within(b, lo, far, &t[..far.len()]));
+    fn column_within(&self, b: usize, lo: usize, out: &mut [f64], t: f64) {
+        self.split_column(b, lo, out, |far| self.inner.column_within(b, lo, far, t));
     }
     fn error_linf(&self, a: usize, b: usize) -> f64 {
         self.inner.error_linf(a, b)

@@ -738,8 +738,9 @@ fn cached_band_answers_as_the_model_does() {
 #[test]
 fn newton_cut_columns_keep_every_edge_within_the_cut() {
     // `column_within`: an edge at most the threshold gets its exact cost (bit for bit), any other a
-    // number above the threshold. Thresholds around the edges' own costs, so that both sides and the
-    // skipping of markers (several markers, one of them gappy) are exercised, on every build.
+    // number above the threshold (and at most its cost). Thresholds around the edges' own costs, so that
+    // both sides and the skipping of markers (several markers, one of them gappy) are exercised, on
+    // every build.
     let mut rng = Rng::new(99);
     let bodies = [smooth_body(&mut rng, 90, 4), random_body(&mut rng, 80, 3, 0.01, 0.15)];
     let (mut exact, mut cut) = (0, 0);
@@ -748,23 +749,22 @@ fn newton_cut_columns_keep_every_edge_within_the_cut() {
         let n = cost.len();
         let whole = cost.error(0, n);
         for b in (2..=n).step_by(3) {
-            for frac in [1e-4, 1e-2, 0.1, 0.5] {
+            for th in [1e-4, 1e-2, 0.03, 0.1, 0.5].map(|frac| frac * whole) {
                 let lo = b / 4;
                 let k = b - lo;
-                let th: Vec<f64> = (0..k).map(|j| frac * whole * (1.0 + 0.3 * ((j % 5) as f64))).collect();
                 for build in Build::ALL {
                     let mut out = vec![0.0; k];
-                    if !cost.column_build(build, b, lo, &mut out, None, Some(&th)) {
+                    if !cost.column_build(build, b, lo, &mut out, None, Some(th)) {
                         continue;
                     }
                     for j in 0..k {
                         let e = cost.error(lo + j, b);
-                        if e <= th[j] {
+                        if e <= th {
                             assert_eq!(out[j].to_bits(), e.to_bits(), "{build:?} edge [{}, {b})", lo + j);
                             exact += 1;
                         } else {
                             assert!(
-                                out[j] > th[j] && out[j] <= e,
+                                out[j] > th && out[j] <= e,
                                 "{build:?} [{}, {b}): {} vs {e}",
                                 lo + j,
                                 out[j]

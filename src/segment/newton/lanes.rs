@@ -61,7 +61,7 @@ enum Want {
     Both,
     /// The sum alone.
     Sum,
-    /// The sum where it is at most the lane's threshold, any number above it elsewhere.
+    /// The sum where it is at most the threshold (on every lane), any number above it elsewhere.
     SumWithin(Lanes),
 }
 
@@ -374,15 +374,15 @@ impl Newton {
 
     /// `sum[j] = error(lo + j, b)` and, when asked, `linf[j] = error_linf(lo + j, b)`, by the fastest
     /// [`Build`] this CPU runs.
-    /// With `cut = Some(t)` (and no `linf`), the edge from `lo + j` costing more than `t[j]` may
-    /// instead get any number above `t[j]` (`Cost::column_within`).
+    /// With `cut = Some(t)` (and no `linf`), an edge costing more than `t` may instead get any number
+    /// above `t` (`Cost::column_within`).
     pub(super) fn column_impl(
         &self,
         b: usize,
         lo: usize,
         sum: &mut [f64],
         linf: Option<&mut [f64]>,
-        cut: Option<&[f64]>,
+        cut: Option<f64>,
     ) {
         self.column_build(Build::best(), b, lo, sum, linf, cut);
     }
@@ -395,7 +395,7 @@ impl Newton {
         lo: usize,
         sum: &mut [f64],
         linf: Option<&mut [f64]>,
-        cut: Option<&[f64]>,
+        cut: Option<f64>,
     ) -> bool {
         if !build.supported() {
             return false;
@@ -426,14 +426,7 @@ impl Newton {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn column_avx2(
-        &self,
-        b: usize,
-        lo: usize,
-        sum: &mut [f64],
-        linf: Option<&mut [f64]>,
-        cut: Option<&[f64]>,
-    ) {
+    fn column_avx2(&self, b: usize, lo: usize, sum: &mut [f64], linf: Option<&mut [f64]>, cut: Option<f64>) {
         self.column_lanes(b, lo, sum, linf, cut)
     }
 
@@ -445,7 +438,7 @@ impl Newton {
         lo: usize,
         sum: &mut [f64],
         linf: Option<&mut [f64]>,
-        cut: Option<&[f64]>,
+        cut: Option<f64>,
     ) {
         self.column_lanes(b, lo, sum, linf, cut)
     }
@@ -457,7 +450,7 @@ impl Newton {
         lo: usize,
         sum: &mut [f64],
         mut linf: Option<&mut [f64]>,
-        cut: Option<&[f64]>,
+        cut: Option<f64>,
     ) {
         let count = sum.len();
         if count == 0 {
@@ -466,17 +459,15 @@ impl Newton {
         let hi = lo + count - 1;
         let ends: Vec<End> = (0..self.m).map(|i| self.end(i, b)).collect();
         let mut scratch = vec![MarkerLanes::default(); self.m];
+        let want = match (&linf, cut) {
+            (Some(_), _) => Want::Both,
+            (None, Some(t)) => Want::SumWithin(Lanes::splat(t)),
+            (None, None) => Want::Sum,
+        };
         // Batches start on block boundaries; lanes outside lo..=hi are computed and dropped.
         let mut a0 = lo - lo % LANES;
         while a0 <= hi {
             let valid = Mask::from_fn(|l| a0 + l >= lo && a0 + l <= hi);
-            let want = match (&linf, cut) {
-                (Some(_), _) => Want::Both,
-                (None, Some(t)) => Want::SumWithin(Lanes(std::array::from_fn(|l| {
-                    if valid.get(l) { t[a0 + l - lo] } else { 0.0 }
-                }))),
-                (None, None) => Want::Sum,
-            };
             let (s, x) = self.batch(a0, b, valid, &ends, &mut scratch, want);
             for l in 0..LANES {
                 if valid.get(l) {
