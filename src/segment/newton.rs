@@ -746,31 +746,31 @@ impl Newton {
             .map(|i| (0..n).filter_map(|f| t.get(f, i)).map(|q| dot(q, q)).fold(f64::INFINITY, f64::min))
             .map(|v| if v.is_finite() { v } else { 0.0 })
             .collect();
-        let plane_max = (0..m)
-            .map(|i| {
-                let (lo, hi) = (&Acc::default(), &cur[i]);
-                let cnt = (hi.t[0] - lo.t[0]) as f64;
-                if cnt == 0.0 {
-                    return 0.0;
-                }
-                let q = sub(hi.q, lo.q);
-                let so = sym_outer(scale(q, 1.0 / cnt), q);
-                let s: Sym = std::array::from_fn(|k| (hi.qq[k] - lo.qq[k]) - so[k]);
-                let size = hi.qq[0] + hi.qq[1] + hi.qq[2];
-                smallest_eigenvalue_closed_form(&s).max(0.0) * (1.0 + 1e-7) + 1e-9 * size
+        // Per marker, the whole take's scatter about its centroid: its smallest eigenvalue (plus rounding)
+        // bounds every segment's out-of-plane error, and its trace (how much the marker moves) orders
+        // the markers, most first, so that a column cut at a threshold stops after as few as it can.
+        let scatter: Vec<Option<Sym>> = cur
+            .iter()
+            .map(|hi| {
+                let cnt = hi.t[0] as f64;
+                (cnt != 0.0).then(|| {
+                    let so = sym_outer(scale(hi.q, 1.0 / cnt), hi.q);
+                    std::array::from_fn(|k| hi.qq[k] - so[k])
+                })
             })
             .collect();
-        // The markers that move most (whole-take scatter, weighted like the angle term by |q|²) first:
-        // a column cut at a threshold stops after as few of them as it can.
-        let spread = |i: usize| {
-            let hi = &cur[i];
-            let cnt = hi.t[0] as f64;
-            if cnt == 0.0 {
-                return 0.0;
-            }
-            let q = hi.q;
-            (hi.qq[0] + hi.qq[1] + hi.qq[2]) - dot(q, q) / cnt
-        };
+        let plane_max = scatter
+            .iter()
+            .zip(&cur)
+            .map(|(s, hi)| match s {
+                Some(s) => {
+                    let size = hi.qq[0] + hi.qq[1] + hi.qq[2];
+                    smallest_eigenvalue_closed_form(s).max(0.0) * (1.0 + 1e-7) + 1e-9 * size
+                }
+                None => 0.0,
+            })
+            .collect();
+        let spread = |i: usize| scatter[i].map_or(0.0, |s| s[0] + s[1] + s[2]);
         let mut order: Vec<usize> = (0..m).collect();
         order.sort_by(|&x, &y| spread(y).total_cmp(&spread(x)));
         Newton { n, m, tsum, phi, w, blocks, cols, times, qmin2, plane_max, order }
