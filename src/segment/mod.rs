@@ -22,6 +22,7 @@ pub mod linear;
 pub mod newton;
 pub mod signal;
 pub mod signal_io;
+mod simd;
 pub mod solve;
 
 use rayon::prelude::*;

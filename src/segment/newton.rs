@@ -35,7 +35,7 @@ mod lanes;
 mod real;
 
 #[cfg(test)]
-pub(crate) use lanes::Build;
+pub(crate) use super::simd::Build;
 
 use super::cost::Cost;
 use super::signal::power_sum;

@@ -30,6 +30,8 @@
 //! Ties are broken toward the earliest boundary, as ruptures does. What it does not do: no model, no I/O.
 
 use super::cost::{Constraints, Cost};
+#[cfg(target_arch = "x86_64")]
+use super::simd::Build;
 use crate::{Error, Result};
 
 /// A solved segmentation: boundaries `0 = b_0 < b_1 < ... < b_K = N`, segment k is `[b_k, b_{k+1})`.
@@ -118,17 +120,14 @@ impl Column<'_> {
     /// again for AVX-512F and for AVX2 and chosen at run time (same answers: [`argmin_sum`]).
     fn relax(&self, opt: &mut [f64], arg: &mut [u32]) {
         #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: `relax_avx512` only requires AVX-512F, which the CPU was just found to have.
-                #[allow(unsafe_code)]
-                return unsafe { self.relax_avx512(opt, arg) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: `relax_avx2` only requires AVX2, which the CPU was just found to have.
-                #[allow(unsafe_code)]
-                return unsafe { self.relax_avx2(opt, arg) };
-            }
+        match Build::best() {
+            // SAFETY: `relax_avx512` only requires AVX-512F, which `best` found the CPU to have.
+            #[allow(unsafe_code)]
+            Build::Avx512 => return unsafe { self.relax_avx512(opt, arg) },
+            // SAFETY: `relax_avx2` only requires AVX2, which `best` found the CPU to have.
+            #[allow(unsafe_code)]
+            Build::Avx2 => return unsafe { self.relax_avx2(opt, arg) },
+            Build::Portable => {}
         }
         self.relax_lanes::<4>(opt, arg)
     }

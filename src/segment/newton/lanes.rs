@@ -21,6 +21,7 @@
 
 use super::real::{Lanes, Mask, Real};
 use super::{CircleSums, Newton, Sym, V3, angle_residual, shared_fit};
+use crate::segment::simd::Build;
 
 /// Edges per batch: one AVX-512 register of `f64`, two AVX2 ones.
 pub(super) const LANES: usize = 8;
@@ -101,39 +102,6 @@ fn field(blk: &[f64], f: usize) -> Lanes {
     let mut out = [0.0; LANES];
     out.copy_from_slice(&blk[f * LANES..(f + 1) * LANES]);
     Lanes(out)
-}
-
-/// The builds of the column loop: the portable one, and on x86-64 the same code compiled again for
-/// 256-bit (AVX2) and 512-bit (AVX-512F) vectors, chosen at run time. None uses fused multiply-adds
-/// (Rust never contracts `a * b + c`), so all give the scalar path's numbers exactly.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub(crate) enum Build {
-    Portable,
-    Avx2,
-    Avx512,
-}
-
-impl Build {
-    /// Every build, fastest last.
-    pub(crate) const ALL: [Build; 3] = [Build::Portable, Build::Avx2, Build::Avx512];
-
-    /// Whether this CPU can run the build.
-    pub(crate) fn supported(self) -> bool {
-        match self {
-            Build::Portable => true,
-            #[cfg(target_arch = "x86_64")]
-            Build::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
-            #[cfg(target_arch = "x86_64")]
-            Build::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
-            #[cfg(not(target_arch = "x86_64"))]
-            _ => false,
-        }
-    }
-
-    /// The fastest build this CPU runs.
-    fn best() -> Build {
-        Build::ALL.into_iter().rev().find(|b| b.supported()).unwrap_or(Build::Portable)
-    }
 }
 
 impl Newton {
