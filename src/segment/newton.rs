@@ -114,31 +114,78 @@ fn smallest_eigenvalue_closed_form(s: &Sym) -> f64 {
     q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos()
 }
 
-/// Smallest eigenvalue and its unit eigenvector of a scatter matrix. The eigenvalue is the smallest root
-/// of the characteristic cubic, found by Newton's method from 0: the cubic is concave and increasing
-/// below its smallest root (which is at most the mean eigenvalue), so the iteration rises monotonically
-/// to it, in two or three steps for near-planar samples (no trigonometry); a nearly double root, where
-/// Newton is slow, falls back to the closed form. When
-/// the smallest eigenvalue is double (collinear or too few samples), the plane through the samples' line
-/// and the joint is chosen: `u ∝ direction × centroid`.
-fn plane_normal(s: &Sym, centroid: V3) -> (f64, V3) {
+/// The characteristic cubic `λ³ - c2 λ² + c1 λ - c0` of a symmetric 3×3: `(c2, c1, c0)`.
+#[inline(always)]
+fn char_cubic<T: Real>(s: &[T; 6]) -> (T, T, T) {
     let (a00, a11, a22, a01, a02, a12) = (s[0], s[1], s[2], s[3], s[4], s[5]);
     let c2 = a00 + a11 + a22;
     let c1 = a00 * a11 - a01 * a01 + a00 * a22 - a02 * a02 + a11 * a22 - a12 * a12;
     let c0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
+    (c2, c1, c0)
+}
+
+/// Where Newton's method starts on the cubic: `h₅/h₆` of the reciprocal roots `μᵢ = 1/λᵢ`, where `hₖ`
+/// is the complete homogeneous symmetric polynomial of degree `k` (the sum of every monomial of degree
+/// `k`). Since `hₖ(μ) = μ₁ hₖ₋₁(μ) + hₖ(μ₂, μ₃)` with every term positive, `hₖ₋₁/hₖ <= 1/μ₁ = λ₁`,
+/// the smallest root, within a relative `(λ₁/λ₂)⁶` or so of it: Newton's method from 0 (whose first step
+/// is `h₀/h₁`) takes three or four steps to get as close. The `hₖ` follow from the coefficients by
+/// `hₖ = e₁hₖ₋₁ - e₂hₖ₋₂ + e₃hₖ₋₃` with `e = (c1, c2, 1)/c0`; scaled by `c0ᵏ`, no division is left but
+/// the last. 0 where that is not a finite number at most the trace (a degenerate cubic, or under- or
+/// overflow).
+#[inline(always)]
+fn eigen_start<T: Real>(c2: T, c1: T, c0: T) -> T {
+    let zero = T::splat(0.0);
+    let c02 = c0 * c2;
+    let c00 = c0 * c0;
+    let h2 = c1 * c1 - c02;
+    let h3 = c1 * h2 - c02 * c1 + c00;
+    let h4 = c1 * h3 - c02 * h2 + c00 * c1;
+    let h5 = c1 * h4 - c02 * h3 + c00 * h2;
+    let h6 = c1 * h5 - c02 * h4 + c00 * h3;
+    let x = c0 * h5 / h6;
+    T::pick(x.le(c2), || x.max(zero), || zero)
+}
+
+/// One Newton step on the cubic from `x` below its smallest root: `(next, stop, done)`. `stop`: `x` is
+/// at (or, by rounding, just past) the root, or the cubic is no longer rising, so `x` is kept. `done`:
+/// the error left after the step, at most `|f''(x)| δ² / (2 f'(x))` for the step `δ` (the cubic is
+/// concave below its smallest root, and `|f''|` falls towards it), is below `1e-13` of the root (or
+/// `1e-16` of the largest eigenvalue, for a root at 0).
+#[inline(always)]
+fn eigen_step<T: Real>(x: T, c2: T, c1: T, c0: T, lmax: T) -> (T, T::Mask, T::Mask) {
+    let (zero, two, three, six) = (T::splat(0.0), T::splat(2.0), T::splat(3.0), T::splat(6.0));
+    let f = ((x - c2) * x + c1) * x - c0;
+    let fp = (three * x - two * c2) * x + c1;
+    let stop = fp.is_nan() | fp.le(zero) | f.ge(zero);
+    let step = f / fp;
+    let next = x - step;
+    let left = (two * c2 - six * x) * step * step;
+    let done = left.le(T::splat(2e-13) * next * fp) | left.le(T::splat(2e-16) * lmax * fp);
+    (next, stop, done)
+}
+
+/// Smallest eigenvalue and its unit eigenvector of a scatter matrix. The eigenvalue is the smallest root
+/// of the characteristic cubic, found by Newton's method from [`eigen_start`] (below the root): the
+/// cubic is concave and increasing below its smallest root (which is at most the mean eigenvalue), so
+/// the iteration rises monotonically to it, in one or two steps for most segments (no trigonometry),
+/// and stops once the error left is below `1e-13` of the root ([`eigen_step`]); a nearly double root,
+/// where Newton is slow, falls back to the closed form. When
+/// the smallest eigenvalue is double (collinear or too few samples), the plane through the samples' line
+/// and the joint is chosen: `u ∝ direction × centroid`.
+fn plane_normal(s: &Sym, centroid: V3) -> (f64, V3) {
+    let (a00, a11, a22, a01, a02, a12) = (s[0], s[1], s[2], s[3], s[4], s[5]);
+    let (c2, c1, c0) = char_cubic(s);
     let lmax = c2.max(0.0);
-    let mut lmin = 0.0f64;
+    let mut lmin = eigen_start(c2, c1, c0);
     let mut converged = false;
     for _ in 0..8 {
-        let f = ((lmin - c2) * lmin + c1) * lmin - c0;
-        let fp = (3.0 * lmin - 2.0 * c2) * lmin + c1;
-        if fp.is_nan() || fp <= 0.0 || f >= 0.0 {
+        let (next, stop, done) = eigen_step(lmin, c2, c1, c0, lmax);
+        if stop {
             converged = true;
             break;
         }
-        let step = f / fp;
-        lmin -= step;
-        if -step <= 1e-10 * lmin || -step <= 1e-14 * lmax {
+        lmin = next;
+        if done {
             converged = true;
             break;
         }
@@ -551,6 +598,9 @@ pub struct Newton {
     w: usize,
     blocks: usize,
     cols: Vec<f64>,
+    /// Where the table starts in `cols`: its first 64-byte boundary, so that no field of a block
+    /// straddles two cache lines.
+    cols_at: usize,
     /// Per segment length `len` (no gap), at `k * (w + LANES) + (n - len)` (zeros past `n`): the centred time moments `C11, C12, C22`,
     /// `Σt, Σt²` and `1/len` (k = 0..6), so that a lane batch, whose lengths fall as `a` rises, reads
     /// them as contiguous runs.
@@ -677,7 +727,11 @@ impl Newton {
         let phi = cumulative_rotation(t);
         let w = n + 1;
         let blocks = w.div_ceil(lanes::LANES) + 1;
-        let mut cols = vec![0.0; m * blocks * lanes::FIELDS * lanes::LANES];
+        let mut cols = vec![0.0; m * blocks * lanes::FIELDS * lanes::LANES + lanes::LANES];
+        let cols_at = match cols.as_ptr().align_offset(64) {
+            k if k < lanes::LANES => k,
+            _ => 0,
+        };
         // Exact integer time sums are kept only for markers with a gap (without one, every segment
         // takes the closed forms).
         let gappy: Vec<bool> = (0..m).map(|i| (0..n).any(|f| t.get(f, i).is_none())).collect();
@@ -712,7 +766,7 @@ impl Newton {
                     ts[f] = s.t;
                 }
                 let s = &cur[i];
-                let mut put = |field: usize, v: f64| cols[lanes::slot(blocks, i, field, f)] = v;
+                let mut put = |field: usize, v: f64| cols[cols_at + lanes::slot(blocks, i, field, f)] = v;
                 put(lanes::F_CNT, s.t[0] as f64);
                 for k in 0..3 {
                     put(lanes::F_Q + k, s.q[k]);
@@ -773,7 +827,7 @@ impl Newton {
         let spread = |i: usize| scatter[i].map_or(0.0, |s| s[0] + s[1] + s[2]);
         let mut order: Vec<usize> = (0..m).collect();
         order.sort_by(|&x, &y| spread(y).total_cmp(&spread(x)));
-        Newton { n, m, tsum, phi, w, blocks, cols, times, qmin2, plane_max, order }
+        Newton { n, m, tsum, phi, w, blocks, cols, cols_at, times, qmin2, plane_max, order }
     }
 
     /// Marker `i`'s prefix sums at boundary `f`, read back from the blocked table (the same numbers the
@@ -1060,5 +1114,92 @@ impl Cost for Newton {
 
     fn name(&self) -> String {
         "newton".into()
+    }
+}
+
+#[cfg(test)]
+mod eigen_tests {
+    use super::*;
+    use crate::segment::tests::Rng;
+
+    /// `R diag(l) Rᵀ` for a random rotation `R` (from a random unit quaternion).
+    fn sym_with(rng: &mut Rng, l: [f64; 3]) -> Sym {
+        let mut q = [rng.normal(), rng.normal(), rng.normal(), rng.normal()];
+        let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        q.iter_mut().for_each(|v| *v /= n);
+        let [w, x, y, z] = q;
+        let r = nalgebra::Matrix3::new(
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        );
+        let s = r * nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::from(l)) * r.transpose();
+        [s[(0, 0)], s[(1, 1)], s[(2, 2)], s[(0, 1)], s[(0, 2)], s[(1, 2)]]
+    }
+
+    #[test]
+    fn newton_eigenvalue_starts_below_the_smallest_and_converges_to_it() {
+        // Scatter matrices of every shape the segments give: near-planar (λ₁ ≪ λ₂), near-collinear
+        // (λ₁ ≈ λ₂ ≪ λ₃), near-isotropic, exact planes, and sizes from 1e-10 to 1e6 (m² · frames).
+        let mut rng = Rng::new(31);
+        let (mut fast, mut cases) = (0, 0);
+        for case in 0..40_000 {
+            let size = 10f64.powf(-10.0 + 16.0 * rng.unif());
+            let l3 = size;
+            let l2 = l3 * 10f64.powf(-6.0 * rng.unif());
+            let l1 = match case % 4 {
+                0 => l2 * 10f64.powf(-8.0 * rng.unif()),
+                1 => l2 * (1.0 - 1e-3 * rng.unif()),
+                2 => l2 * rng.unif(),
+                _ => 0.0,
+            };
+            let s = sym_with(&mut rng, [l1, l2, l3]);
+            let truth = nalgebra::Matrix3::new(s[0], s[3], s[4], s[3], s[1], s[5], s[4], s[5], s[2])
+                .symmetric_eigenvalues()
+                .min();
+            let (c2, c1, c0) = char_cubic(&s);
+            let x0 = eigen_start(c2, c1, c0);
+            // What the cubic can resolve: its coefficients carry rounding of order ε·λ₃³, and its slope
+            // at the root is λ₂λ₃ (for the old start from 0 just as for this one).
+            let abs = 1e-14 * l3 * (l3 / l2);
+            // The start is never above the root (beyond that rounding) ...
+            assert!(x0 >= 0.0 && x0 <= truth.max(0.0) + abs, "case {case}: start {x0} above {truth}");
+            // ... and, where the root is simple, within 7 (λ₁/λ₂)⁶ of it.
+            let r = truth / l2;
+            if r < 0.5 && truth > 1e-9 * l3 {
+                cases += 1;
+                assert!(x0 >= truth * (1.0 - 7.0 * r.powi(6)) - abs, "case {case}: start {x0} of {truth}");
+                if x0 >= truth * (1.0 - 1e-3) {
+                    fast += 1;
+                }
+            }
+            let (lmin, u) = plane_normal(&s, [0.0, 0.0, 1.0]);
+            // The root itself: to 1e-12 of it where it is simple; a nearly double root of a cubic is only
+            // determined to about √ε of the scale (its graph is flat there).
+            let tol = if r < 0.5 { 1e-12 * truth + abs } else { 1e-7 * l3 + abs };
+            assert!(
+                (lmin - truth.max(0.0)).abs() <= tol,
+                "case {case}: {lmin} vs {truth}, l = {l1:e} {l2:e} {l3:e}"
+            );
+            // And the vector: a unit vector the matrix maps to lmin times itself.
+            assert!((norm(u) - 1.0).abs() < 1e-12);
+            if r < 0.5 {
+                let su = [
+                    s[0] * u[0] + s[3] * u[1] + s[4] * u[2],
+                    s[3] * u[0] + s[1] * u[1] + s[5] * u[2],
+                    s[4] * u[0] + s[5] * u[1] + s[2] * u[2],
+                ];
+                let res = norm(sub(su, scale(u, lmin)));
+                assert!(res <= 1e-7 * l3, "case {case}: residual {res} of {l3}");
+            }
+        }
+        // Most simple roots start within 1e-3 (where Newton from 0 would take four or five steps).
+        assert!(fast * 10 > cases * 8, "{fast} of {cases} started close");
     }
 }

@@ -108,7 +108,7 @@ impl Newton {
     /// Marker `i`'s block of every field at the LANES boundaries from `a0`, a multiple of LANES.
     #[inline(always)]
     fn block(&self, i: usize, a0: usize) -> &[f64] {
-        &self.cols[slot(self.blocks, i, 0, a0)..][..FIELDS * LANES]
+        &self.cols[self.cols_at + slot(self.blocks, i, 0, a0)..][..FIELDS * LANES]
     }
 
     /// Marker `i`'s fields at the column's end `b` (read once per column, not per batch), and `Φ(b-1)`.
@@ -121,7 +121,7 @@ impl Newton {
 
     #[inline(always)]
     pub(super) fn at(&self, i: usize, field: usize, f: usize) -> f64 {
-        self.cols[slot(self.blocks, i, field, f)]
+        self.cols[self.cols_at + slot(self.blocks, i, field, f)]
     }
 
     /// Net rotation `h` (sum over markers of `Φ(b-1) - Φ(a)`) per lane.
@@ -151,7 +151,7 @@ impl Newton {
         valid: Mask,
         out: &mut MarkerLanes,
     ) {
-        let (zero, two, three) = (Lanes::splat(0.0), Lanes::splat(2.0), Lanes::splat(3.0));
+        let (zero, two) = (Lanes::splat(0.0), Lanes::splat(2.0));
         let blk = self.block(i, a0);
         // The sum over `[a0 + l, b)` of field `f`: prefix at `b` less prefix at `a0 + l`.
         let d = |f: usize| Lanes::splat(end.hi[f]) - field(blk, f);
@@ -209,25 +209,16 @@ impl Newton {
             pp[k] = d(F_PP + k);
             s[k] = qq[k] - scat[k];
         }
-        // plane_normal, straight-line part: the smallest eigenvalue by Newton's method from 0.
+        // plane_normal, straight-line part: the smallest eigenvalue by Newton's method.
         let (a00, a11, a22, a01, a02, a12) = (s[0], s[1], s[2], s[3], s[4], s[5]);
-        let c2 = a00 + a11 + a22;
-        let c1 = a00 * a11 - a01 * a01 + a00 * a22 - a02 * a02 + a11 * a22 - a12 * a12;
-        let c0 =
-            a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
+        let (c2, c1, c0) = super::char_cubic(&s);
         let lmax = c2.max(zero);
-        let mut lmin = zero;
+        let mut lmin = super::eigen_start(c2, c1, c0);
         let mut active = Mask::splat(true);
         for _ in 0..8 {
-            let x = lmin;
-            let f = ((x - c2) * x + c1) * x - c0;
-            let fp = (three * x - two * c2) * x + c1;
-            let stop = fp.is_nan() | fp.le(zero) | f.ge(zero);
-            let step = f / fp;
-            let next = x - step;
-            let done = (-step).le(Lanes::splat(1e-10) * next) | (-step).le(Lanes::splat(1e-14) * lmax);
+            let (next, stop, done) = super::eigen_step(lmin, c2, c1, c0, lmax);
             let go = active & !stop;
-            lmin = Lanes::select(go, next, x);
+            lmin = Lanes::select(go, next, lmin);
             active = go & !done;
             if !active.any() {
                 break;

@@ -73,11 +73,13 @@ impl Real for f64 {
 
 /// `LANES` floats, one per edge of a batch.
 #[derive(Clone, Copy, Debug)]
+#[repr(align(64))]
 pub(super) struct Lanes(pub(super) [f64; LANES]);
 
 /// One flag per lane, all bits set or none (the form vector compares give, so that flags never leave
 /// the vector registers).
 #[derive(Clone, Copy, Debug)]
+#[repr(align(64))]
 pub(super) struct Mask([u64; LANES]);
 
 impl Mask {
