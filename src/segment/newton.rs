@@ -17,8 +17,9 @@
 //!
 //! [`NewtonDirect`] does exactly that, O(length) per edge. [`Newton`] is the fast O(1)-per-edge form (its
 //! columns, every edge ending at one boundary, are evaluated 8 edges at a time in `lanes`, bit-identical):
-//! - the plane fit from prefix sums of `q` and `q qᵀ` and a closed-form 3×3 eigen-solve (exact); the
-//!   out-of-plane part of the error is the smallest eigenvalue (exact);
+//! - the plane fit from prefix sums of `q` and `q qᵀ` and a 3×3 eigen-solve (the smallest root of the
+//!   characteristic cubic by Newton's method from a lower bound, to 1e-13 of it; the trigonometric closed
+//!   form where that root is nearly double); the out-of-plane part of the error is that eigenvalue;
 //! - the angle is not measured per segment with atan2 but from a per-frame cumulative rotation vector
 //!   `Φ(n)` (sum of the axis-angle steps between consecutive valid samples, independent of any plane):
 //!   `θ(n) ≈ κ·(Φ(n)·u)`, `κ = Σ|q|² / Σρ²` (ρ: distance from the axis `u` through the joint), which is
