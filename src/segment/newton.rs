@@ -151,7 +151,7 @@ fn eigen_start<T: Real>(c2: T, c1: T, c0: T) -> T {
 /// at (or, by rounding, just past) the root, or the cubic is no longer rising, so `x` is kept. `done`:
 /// the error left after the step, at most `|f''(x)| δ² / (2 f'(x))` for the step `δ` (the cubic is
 /// concave below its smallest root, and `|f''|` falls towards it), is below `1e-13` of the root (or
-/// `1e-16` of the largest eigenvalue, for a root at 0).
+/// `1e-16` of `lmax`, the trace, for a root at 0).
 #[inline(always)]
 fn eigen_step<T: Real>(x: T, c2: T, c1: T, c0: T, lmax: T) -> (T, T::Mask, T::Mask) {
     let (zero, two, three, six) = (T::splat(0.0), T::splat(2.0), T::splat(3.0), T::splat(6.0));
@@ -163,6 +163,32 @@ fn eigen_step<T: Real>(x: T, c2: T, c1: T, c0: T, lmax: T) -> (T, T::Mask, T::Ma
     let left = (two * c2 - six * x) * step * step;
     let done = left.le(T::splat(2e-13) * next * fp) | left.le(T::splat(2e-16) * lmax * fp);
     (next, stop, done)
+}
+
+/// The unit eigenvector of `S` for its smallest eigenvalue `lmin`, and whether that eigenvalue is simple:
+/// the longest of the cross products of two rows of `S - lmin·I`. A simple smallest eigenvalue makes
+/// some cross product of order (gap · scale); a double one (or NaN) makes them all vanish, and the
+/// vector is then of no use. `trace` sets the scale.
+#[inline(always)]
+fn null_vector<T: Real>(s: &[T; 6], lmin: T, trace: T) -> ([T; 3], T::Mask) {
+    let (a00, a11, a22, a01, a02, a12) = (s[0], s[1], s[2], s[3], s[4], s[5]);
+    let r0 = [a00 - lmin, a01, a02];
+    let r1 = [a01, a11 - lmin, a12];
+    let r2 = [a02, a12, a22 - lmin];
+    let cands = [cross(r0, r1), cross(r0, r2), cross(r1, r2)];
+    let mut best = cands[0];
+    let mut bn = dot(best, best);
+    for cd in &cands[1..] {
+        let dd = dot(*cd, *cd);
+        let longer = dd.gt(bn);
+        for k in 0..3 {
+            best[k] = T::pick(longer, || cd[k], || best[k]);
+        }
+        bn = T::pick(longer, || dd, || bn);
+    }
+    let scale2 = trace.abs().max(T::splat(f64::MIN_POSITIVE));
+    let simple = bn.gt(T::splat(1e-18) * scale2 * scale2 * scale2 * scale2);
+    (scale(best, T::splat(1.0) / bn.sqrt()), simple)
 }
 
 /// Smallest eigenvalue and its unit eigenvector of a scatter matrix. The eigenvalue is the smallest root
@@ -196,22 +222,14 @@ fn plane_normal(s: &Sym, centroid: V3) -> (f64, V3) {
         lmin = smallest_eigenvalue_closed_form(s);
     }
     let lmin = lmin.max(0.0);
+    let (u, simple) = null_vector(s, lmin, lmax);
+    if simple {
+        return (lmin, u);
+    }
     let r0 = [a00 - lmin, a01, a02];
     let r1 = [a01, a11 - lmin, a12];
     let r2 = [a02, a12, a22 - lmin];
-    let cands = [cross(r0, r1), cross(r0, r2), cross(r1, r2)];
-    let mut best = cands[0];
-    for c in &cands[1..] {
-        if dot(*c, *c) > dot(best, best) {
-            best = *c;
-        }
-    }
     let scale2 = lmax.abs().max(f64::MIN_POSITIVE);
-    // A simple smallest eigenvalue makes some cross product of order (gap · scale); a double one makes
-    // them all vanish.
-    if dot(best, best) > 1e-18 * scale2 * scale2 * scale2 * scale2 {
-        return (lmin, scale(best, 1.0 / norm(best)));
-    }
     let mut dir = r0;
     for r in [r1, r2] {
         if dot(r, r) > dot(dir, dir) {

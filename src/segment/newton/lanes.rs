@@ -4,9 +4,9 @@
 //! `orient`, `shared_fit`, `angle_residual`, `cross`, ...) instantiated for `Lanes` instead of `f64`, so
 //! each lane performs exactly the floating-point operations of the scalar [`Newton::marker`] and
 //! [`Newton::errors`], in the same order, by construction; branches are per-lane selects that compute
-//! both sides. Only the plane's eigenvalue iteration is written out here lane by lane (the scalar
-//! `plane_normal` breaks out of its loop), mirroring it operation for operation, with its closed form
-//! for the lanes that do not converge. A column is thus bit-identical to calling
+//! both sides. Only the loop of the plane's eigenvalue iteration is written out here lane by lane (the
+//! scalar `plane_normal` breaks out of it), on the shared `eigen_start` and `eigen_step`, with the
+//! closed form for the lanes that do not converge. A column is thus bit-identical to calling
 //! [`Cost::error`](crate::segment::cost::Cost::error) edge by edge (a test holds every build to that).
 //! A gap inside a segment only swaps in that lane's exact integer time moments; the lanes that need the
 //! scalar path's rare branch (a degenerate plane normal: a double smallest eigenvalue, as for one or two
@@ -210,7 +210,6 @@ impl Newton {
             s[k] = qq[k] - scat[k];
         }
         // plane_normal, straight-line part: the smallest eigenvalue by Newton's method.
-        let (a00, a11, a22, a01, a02, a12) = (s[0], s[1], s[2], s[3], s[4], s[5]);
         let (c2, c1, c0) = super::char_cubic(&s);
         let lmax = c2.max(zero);
         let mut lmin = super::eigen_start(c2, c1, c0);
@@ -234,25 +233,10 @@ impl Newton {
             }
         }
         let lmin = lmin.max(zero);
-        // Eigenvector: the longest cross product of two rows of (S - λI).
-        let r0 = [a00 - lmin, a01, a02];
-        let r1 = [a01, a11 - lmin, a12];
-        let r2 = [a02, a12, a22 - lmin];
-        let cands = [super::cross(r0, r1), super::cross(r0, r2), super::cross(r1, r2)];
-        let mut best = cands[0];
-        let mut bn = super::dot(best, best);
-        for cd in &cands[1..] {
-            let dd = super::dot(*cd, *cd);
-            let longer = dd.gt(bn);
-            for k in 0..3 {
-                best[k] = Lanes::select(longer, cd[k], best[k]);
-            }
-            bn = Lanes::select(longer, dd, bn);
-        }
-        let scale2 = lmax.abs().max(Lanes::splat(f64::MIN_POSITIVE));
-        let floor = Lanes::splat(1e-18) * scale2 * scale2 * scale2 * scale2;
-        scalar = scalar | !bn.gt(floor); // a double eigenvalue (or NaN): the scalar path's fallback
-        let u = super::orient(super::scale(best, Lanes::splat(1.0) / bn.sqrt()), *h);
+        // Eigenvector, and the scalar path's fallback for a double eigenvalue (or NaN).
+        let (u, simple) = super::null_vector(&s, lmin, lmax);
+        scalar = scalar | !simple;
+        let u = super::orient(u, *h);
         let mut m4 = [zero; 15];
         for (k, m) in m4.iter_mut().enumerate() {
             *m = d(F_Q4 + k);
