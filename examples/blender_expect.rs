@@ -38,6 +38,8 @@ fn main() -> anyhow::Result<()> {
             analysis::BodySource::Auto
         },
         only: Vec::new(),
+        exclude: Vec::new(),
+        strict: false,
         primitives: Some(mocapseg::understand::primitives::Quantizer::Codebook { k: 8, seed: 1 }),
         episodes: Some(mocapseg::understand::episodes::VotingExperts::default()),
         whole_body: analysis::WholeBodyEpisodes::default(),

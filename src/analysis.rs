@@ -79,6 +79,10 @@ pub struct Options {
     pub bodies: BodySource,
     /// Only these bodies (by name, exact); empty: all.
     pub only: Vec<String>,
+    /// Not these bodies (by name, exact).
+    pub exclude: Vec<String>,
+    /// A body that an explicit bound cannot fit is an error, not a warning.
+    pub strict: bool,
     /// Make primitives (and, with `episodes`, episodes).
     pub primitives: Option<Quantizer>,
     pub episodes: Option<VotingExperts>,
@@ -159,6 +163,16 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         }
         bodies.retain(|(b, _)| options.only.contains(&b.name));
     }
+    for name in &options.exclude {
+        if !bodies.iter().any(|(b, _)| &b.name == name) {
+            let names: Vec<&str> = bodies.iter().map(|(b, _)| b.name.as_str()).collect();
+            return Err(Error::Invalid(format!(
+                "--exclude-body {name}: no such body; the bodies are: {}",
+                names.join(", ")
+            )));
+        }
+    }
+    bodies.retain(|(b, _)| !options.exclude.contains(&b.name));
     if bodies.is_empty() {
         return Err(Error::Invalid(format!(
             "{}: no rigid body to segment (no skeleton, no markers)",
@@ -340,8 +354,15 @@ fn annotate(
         window: None,
         threshold: None,
     };
-    let mut out =
-        Annotation { version: VERSION, frame_rate, frames, settings, bodies: Vec::new(), whole_body: None };
+    let mut out = Annotation {
+        version: VERSION,
+        frame_rate,
+        frames,
+        settings,
+        bodies: Vec::new(),
+        whole_body: None,
+        warnings: Vec::new(),
+    };
     let mut body_symbols: Vec<Vec<u32>> = Vec::new();
     let mut body_labels: Vec<std::collections::BTreeMap<u32, String>> = Vec::new();
     for (s, names) in segs.iter().zip(markers) {
@@ -368,6 +389,9 @@ fn annotate(
                 })
                 .collect(),
             episodes: Vec::new(),
+            frame: None,
+            bound: None,
+            bound_reason: None,
         };
         if let Some(q) = &options.primitives {
             let mut vectors = Vec::with_capacity(s.segments.len());
@@ -446,7 +470,13 @@ fn annotate(
         };
         out.settings.window = window_used.or(Some(voting.window));
         out.settings.threshold = threshold_used.map(|t| t as f64);
-        out.whole_body = Some(SequenceAnnotation { intervals, symbols: wb.symbols, labels, episodes });
+        out.whole_body = Some(SequenceAnnotation {
+            intervals,
+            symbols: wb.symbols,
+            labels,
+            episodes,
+            activities: Vec::new(),
+        });
     }
     Ok(out)
 }

@@ -27,6 +27,24 @@ pub struct Annotation {
     /// interval's tuple of per-body primitives being one whole-body symbol.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub whole_body: Option<SequenceAnnotation>,
+    /// What the analysis could not do as asked, one entry each: markers a marker set names that the take
+    /// lacks, bodies it could not build or model (and why), bodies segmented under a fallback bound.
+    /// Empty when there were none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<AnalysisWarning>,
+}
+
+/// One thing the analysis could not do as asked.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct AnalysisWarning {
+    /// The body it concerns, if one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<String>,
+    /// What kind of problem, for programs: "missing-markers", "unbuilt-body", "unmodellable-body",
+    /// "infeasible-bound", "fallback-bound", "excluded-markers".
+    pub kind: String,
+    /// The same for people: one line.
+    pub message: String,
 }
 
 /// The options that produced an annotation.
@@ -79,6 +97,17 @@ pub struct BodyAnnotation {
     pub method: String,
     /// Sum of the segments' errors (metres²), or their maximum for L∞ (metres).
     pub total_error: f64,
+    /// What the markers' positions are measured in: "parent NAME" (that body's frame, relative to the joint
+    /// centre), "own" (the body's own centroid: a parentless body's rotation), "world" (positions in the
+    /// world, for the translation model), "skeleton" (a skeleton joint's children in its parent's frame).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame: Option<String>,
+    /// The bound this body was segmented under, where it differs from `settings.bound` (a fallback), with
+    /// the reason.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bound: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bound_reason: Option<String>,
     pub segments: Vec<SegmentAnnotation>,
     /// Episodes of this body's motion sequence (empty when not asked for).
     #[serde(default)]
@@ -121,6 +150,26 @@ pub struct SequenceAnnotation {
     pub labels: BTreeMap<u32, String>,
     #[serde(default)]
     pub episodes: Vec<EpisodeAnnotation>,
+    /// Activities: maximal stretches where the same episodes recur ("jumping jacks", "walking"); their
+    /// boundaries are where behaviour changes. Empty when not found or not asked for.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub activities: Vec<ActivityAnnotation>,
+}
+
+/// An activity: frames `[start, end)`, 0-based, half-open like segments.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ActivityAnnotation {
+    /// Shared by every recurrence of the same activity in the take.
+    pub id: u32,
+    pub start: usize,
+    pub end: usize,
+    pub start_time: f64,
+    pub end_time: f64,
+    /// A readable name, at most 64 characters.
+    pub label: String,
+    /// The ids of the whole-body episodes inside it.
+    #[serde(default)]
+    pub episodes: Vec<u32>,
 }
 
 /// An episode: a run of consecutive segments (or intervals) that Voting Experts cut out.
@@ -207,8 +256,16 @@ mod tests {
                     label: Some("LeftKnee +x slows".into()),
                 }],
                 episodes: vec![],
+                frame: Some("skeleton".into()),
+                bound: None,
+                bound_reason: None,
             }],
             whole_body: None,
+            warnings: vec![AnalysisWarning {
+                body: Some("Hips".into()),
+                kind: "fallback-bound".into(),
+                message: "Hips: segmented under 0.03 m".into(),
+            }],
         };
         let text = serde_json::to_string(&doc).unwrap();
         let back: Annotation = serde_json::from_str(&text).unwrap();

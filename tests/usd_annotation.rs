@@ -114,6 +114,9 @@ fn fixed_body(take: &Take, name: &str, markers: Vec<String>, len: usize, b: usiz
         total_error: segments.iter().map(|s| s.error).sum(),
         segments,
         episodes,
+        frame: None,
+        bound: None,
+        bound_reason: None,
     }
 }
 
@@ -132,7 +135,7 @@ fn whole_body(take: &Take, bodies: &[BodyAnnotation]) -> SequenceAnnotation {
         (Some(a), Some(b)) => vec![episode(rate, 7, a[0], b[1], symbols[1..4].to_vec())],
         _ => vec![],
     };
-    SequenceAnnotation { intervals, symbols, labels, episodes }
+    SequenceAnnotation { intervals, symbols, labels, episodes, activities: Vec::new() }
 }
 
 fn annotation(take: &Take, bodies: Vec<BodyAnnotation>, whole: bool) -> Annotation {
@@ -144,6 +147,7 @@ fn annotation(take: &Take, bodies: Vec<BodyAnnotation>, whole: bool) -> Annotati
         settings: settings(),
         bodies,
         whole_body,
+        warnings: Vec::new(),
     }
 }
 
@@ -208,6 +212,9 @@ fn synthetic_annotation(take: &Take) -> Annotation {
             s(40, 50, Some(1), Some("rise")),
         ],
         episodes: vec![episode(rate, 3, 5, 20, vec![1]), episode(rate, 4, 25, 50, vec![2, 1])],
+        frame: None,
+        bound: None,
+        bound_reason: None,
     });
     annotation(take, bodies, true)
 }

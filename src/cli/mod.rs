@@ -201,6 +201,13 @@ pub struct AnalysisArgs {
     /// Segment only this body (repeatable).
     #[arg(long, value_name = "NAME")]
     pub body: Vec<String>,
+    /// Leave this body out (repeatable): the counterpart of --body.
+    #[arg(long, value_name = "NAME")]
+    pub exclude_body: Vec<String>,
+    /// Make soft problems errors (exit 1): a body that an explicit bound cannot fit, and (batch) warnings,
+    /// partial and empty results.
+    #[arg(long)]
+    pub strict: bool,
     /// Shortest segment, frames (default 2).
     #[arg(long)]
     pub min_len: Option<usize>,

@@ -166,6 +166,8 @@ impl AnalysisArgs {
             max_len: self.max_len,
             bodies,
             only: self.body.clone(),
+            exclude: self.exclude_body.clone(),
+            strict: self.strict,
             primitives,
             episodes,
             whole_body: match self.whole_body.as_deref() {

@@ -1772,7 +1772,9 @@ mod tests {
                 symbols: vec![1, 2, 1],
                 labels: std::collections::BTreeMap::from([(1, "up".to_string())]),
                 episodes: vec![episode(3, 0, 6, "walk"), episode(3, 3, 9, "walk"), episode(4, 2, 5, "walk")],
+                activities: Vec::new(),
             }),
+            warnings: Vec::new(),
         }
     }
 

@@ -459,9 +459,13 @@ mod tests {
                     total_error: 0.0,
                     segments,
                     episodes: vec![],
+                    frame: None,
+                    bound: None,
+                    bound_reason: None,
                 })
                 .collect(),
             whole_body: None,
+            warnings: Vec::new(),
         }
     }
 
@@ -525,6 +529,7 @@ mod tests {
             symbols: vec![],
             labels: Default::default(),
             episodes: vec![],
+            activities: Vec::new(),
         });
         cases.push((a, "1 intervals but 0 symbols"));
         for (a, needle) in cases {

@@ -71,6 +71,9 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
             total_error,
             segments,
             episodes: Vec::new(),
+            frame: None,
+            bound: None,
+            bound_reason: None,
         });
     }
     let cuts: Vec<usize> = cuts.into_iter().collect();
@@ -130,6 +133,7 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
             threshold: Some(1.5),
         },
         bodies: annotated,
-        whole_body: Some(SequenceAnnotation { intervals, symbols, labels, episodes }),
+        whole_body: Some(SequenceAnnotation { intervals, symbols, labels, episodes, activities: Vec::new() }),
+        warnings: Vec::new(),
     }
 }
