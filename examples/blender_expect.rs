@@ -40,6 +40,7 @@ fn main() -> anyhow::Result<()> {
         only: Vec::new(),
         exclude: Vec::new(),
         strict: false,
+        solver_is_default: true,
         primitives: Some(mocapseg::understand::primitives::Quantizer::Codebook { k: 8, seed: 1 }),
         episodes: Some(mocapseg::understand::episodes::VotingExperts::default()),
         whole_body: analysis::WholeBodyEpisodes::default(),

@@ -69,6 +69,8 @@ fn synthetic_bodies(frames: usize, bodies: usize, markers: usize) -> Vec<(RigidB
                 marker_names: (0..markers).map(|i| format!("m{i}")).collect(),
                 joint: None,
                 markers: Vec::new(),
+                kind: mocapseg::bodies::BodyKind::Rotation,
+                frame: "own".into(),
             };
             (body, BodyTrajectories::from_positions(frames, markers, positions))
         })

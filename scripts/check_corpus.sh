@@ -47,9 +47,15 @@ oracle compare_bvh $py scripts/compare_bvh.py $bvh_files
 # shellcheck disable=SC2086
 oracle compare_c3d $py scripts/compare_c3d.py $c3d_files
 
-# Annotated exports: the same files with segments, primitives and episodes; validators again; the document
-# read back from glTF and USD equal to `segment --json`, the buffers equal to the plain conversion's.
-analysis=(--penalty 0.001 --max-len 240 --episodes)
+# No blind body: every file segments with the defaults, and every joint or marker that moves (measured by
+# an independent reader) is in a body with a real error (scripts/check_bodies.py).
+# shellcheck disable=SC2046
+oracle check_bodies $py scripts/check_bodies.py --bin "$bin" $(find "${inputs[@]}" -type f \( -name '*.bvh' -o -name '*.c3d' \) | sort)
+
+# Annotated exports: the same files with segments, primitives and episodes, with the defaults a user gets
+# (`--episodes` and nothing else); validators again; the document read back from glTF and USD equal to
+# `segment --json`, the buffers equal to the plain conversion's.
+analysis=(--episodes)
 mkdir -p "$out/annotated"
 for ext in glb gltf usda; do
   "$bin" batch "${inputs[@]}" -o "$out/annotated/$ext" --to "$ext" --json "${analysis[@]}" \

@@ -46,7 +46,7 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "..", "shared", "data")
-BIN = os.path.join(ROOT, "target", "release", "mocapseg")
+BIN = os.environ.get("MOCAPSEG_BIN") or os.path.join(ROOT, "target", "release", "mocapseg")
 TOL_FRAMES = 2
 TOL_SECONDS = 0.25
 
@@ -172,6 +172,62 @@ def gait_events(tmp):
     for s in skipped:
         print(f"   skipped: {s}")
     return totals["seg"] / n, totals["even"] / n, totals["rand"] / n
+
+
+def gait_events_default(extra):
+    """Part 1 as a user gets it: `segment FILE --json` with the defaults (automatic bodies, L-inf 0.02 m).
+    A side's foot bodies are every body holding one of that side's foot markers (rotation or point bodies);
+    their key frames are the union of those bodies' segment starts. Chance: the same number of distinct key
+    frames drawn uniformly (exact, per event)."""
+    rows = []
+    totals = {"events": 0, "hits": 0, "rand": 0.0}
+    seen_files = []
+    with open(os.path.join(DATA, "labels", "c3d_events.tsv")) as f:
+        for line in f.readlines()[1:]:
+            name = line.split("\t")[0]
+            if name not in seen_files:
+                seen_files.append(name)
+    for name in seen_files:
+        if re.match(r"c3dorg-s02_(dec|sgi)_|c3dorg-s02_pc_int", name):
+            continue
+        path = os.path.join(DATA, "c3d", name)
+        info = run_json(["inspect", "--json", path])
+        rate, first, frames = info["frame_rate"], info["first_frame"], info["frames"]
+        events = {"L": [], "R": []}
+        for ev in info["events"]:
+            fe = foot_event(ev)
+            if fe is not None:
+                frame = round(ev["time"] * rate - (first - 1))
+                if 0 <= frame < frames:
+                    events[fe[0]].append(frame)
+        if not any(events.values()):
+            continue
+        try:
+            doc = run_json(["segment", path, "--json"] + extra)
+        except RuntimeError as e:  # the defaults failed the take (as they did before issue #11): its events miss
+            print(f"   {name}: {str(e).splitlines()[-1][:120]}")
+            doc = {"bodies": []}
+        for side in "LR":
+            feet = set(foot_markers(info["markers"], side))
+            if not events[side] or not feet:
+                continue
+            bodies = [b for b in doc["bodies"] if feet & set(b["markers"])]
+            keys = sorted({s["start"] for b in bodies for s in b["segments"][1:]})
+            ev = sorted(events[side])
+            h = hits(keys, ev)
+            hr = sum(random_hit_probability(frames, len(keys), e) for e in ev)
+            rows.append((name, side, ",".join(b["name"] for b in bodies)[:30], frames, len(ev), len(keys), h, hr))
+            totals["events"] += len(ev)
+            totals["hits"] += h
+            totals["rand"] += hr
+    print(f"1b. Gait events within +-{TOL_FRAMES} frames of a key frame of that side's foot bodies, default bodies and solver")
+    print(f"{'file':44} {'side':4} {'bodies':30} {'frames':>6} {'ev':>3} {'keys':>4} {'hit':>6} {'chance':>6}")
+    for r in rows:
+        n = r[4]
+        print(f"{r[0]:44} {r[1]:4} {r[2]:30} {r[3]:6} {n:3} {r[5]:4} {r[6] / n:6.2f} {r[7] / n:6.2f}")
+    n = max(totals["events"], 1)
+    print(f"{'overall':44} {'':4} {'':30} {'':6} {totals['events']:3} {'':4} {totals['hits'] / n:6.2f} {totals['rand'] / n:6.2f}")
+    return totals["hits"] / n, totals["rand"] / n
 
 
 # ---------------------------------------------------------------------------------------------- BVH helpers
@@ -450,10 +506,12 @@ def main():
     extra = args.extra_args.split()
     with tempfile.TemporaryDirectory() as tmp:
         g, ge, gr = gait_events(tmp)
+        gd, gdr = gait_events_default(extra)
         p, r, f, same, total = known_cuts(tmp, extra)
         rs, rr, rc = repetition(extra)
     print()
-    print(f"summary: gait events hit {g:.2f} (even {ge:.2f}, random {gr:.2f}); known cuts whole-body "
+    print(f"summary: gait events hit {g:.2f} (even {ge:.2f}, random {gr:.2f}), with default bodies and solver "
+          f"{gd:.2f} (chance {gdr:.2f}, x{gd / max(gdr, 1e-9):.1f}); known cuts whole-body "
           f"P {p:.2f} R {r:.2f} F {f:.2f}, repeats same ids {same}/{total}; "
           f"repeated cycles {rs:.2f} (shuffled {rr:.2f}, cyclic {rc:.2f})")
     return 0

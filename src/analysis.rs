@@ -6,9 +6,10 @@
 use std::time::Instant;
 
 use crate::annotation::{
-    Annotation, BodyAnnotation, EpisodeAnnotation, SegmentAnnotation, SequenceAnnotation, Settings, VERSION,
+    AnalysisWarning, Annotation, BodyAnnotation, EpisodeAnnotation, SegmentAnnotation, SequenceAnnotation,
+    Settings, VERSION,
 };
-use crate::bodies::{self, BodyTrajectories, MarkerSet, RigidBody};
+use crate::bodies::{self, BodyKind, MarkerSet, RigidBody};
 use crate::segment::cost::{Constraints, Cost};
 use crate::segment::signal::{L2, Poly, Signal};
 use crate::segment::{self, Model, Request, Segmentation, Solver};
@@ -25,6 +26,8 @@ pub enum ModelChoice {
     NewtonDirect,
     L2,
     Poly(usize),
+    /// The translation bodies' model (not chosen on the command line: every translation body takes it).
+    Translation,
 }
 
 impl ModelChoice {
@@ -54,6 +57,7 @@ impl ModelChoice {
             ModelChoice::Newton => "newton".into(),
             ModelChoice::NewtonDirect => "newton-direct".into(),
             ModelChoice::L2 => "l2".into(),
+            ModelChoice::Translation => "translation".into(),
             ModelChoice::Poly(d) => format!("poly{d}"),
         }
     }
@@ -83,6 +87,9 @@ pub struct Options {
     pub exclude: Vec<String>,
     /// A body that an explicit bound cannot fit is an error, not a warning.
     pub strict: bool,
+    /// The solver is the default one (no solver option given): a body that cannot meet its bound gets
+    /// the least bound it can meet instead (recorded in the annotation).
+    pub solver_is_default: bool,
     /// Make primitives (and, with `episodes`, episodes).
     pub primitives: Option<Quantizer>,
     pub episodes: Option<VotingExperts>,
@@ -128,17 +135,60 @@ pub struct Timing {
     pub seconds: f64,
 }
 
-/// Rigid bodies of a take: the skeleton's joints with children, else marker groups.
-pub fn take_bodies(take: &Take, source: &BodySource) -> Vec<(RigidBody, BodyTrajectories)> {
+/// Rigid bodies of a take: the skeleton's joints (and the root's translation), else marker groups; with
+/// what could not be built. Model outputs (C3D angles, forces, moments, powers) never become bodies.
+pub fn take_bodies(take: &Take, source: &BodySource) -> bodies::Bodies {
     if take.skeleton.is_some() {
         return bodies::skeleton_bodies(take);
     }
-    let Some(markers) = take.markers.as_ref() else { return Vec::new() };
-    let set = match source {
-        BodySource::Set(set) => set.clone(),
-        BodySource::Auto => bodies::auto_marker_set(markers, take.frames, AUTO_GROUP_TOLERANCE),
+    let Some(markers) = take.markers.as_ref() else { return bodies::Bodies::default() };
+    let outputs = bodies::model_outputs(take);
+    let mut seen = vec![false; markers.count()];
+    for f in 0..take.frames {
+        for (i, s) in seen.iter_mut().enumerate() {
+            *s = *s || markers.valid(f, i);
+        }
+    }
+    let usable: Vec<usize> =
+        (0..markers.count()).filter(|&i| seen[i] && !outputs.get(i).copied().unwrap_or(false)).collect();
+    let mut out = match source {
+        BodySource::Set(set) => bodies::marker_bodies(take, set, &outputs),
+        BodySource::Auto => bodies::auto_bodies(take, AUTO_GROUP_TOLERANCE, &usable),
     };
-    bodies::marker_bodies(take, &set)
+    let n_out = outputs.iter().filter(|&&o| o).count();
+    if n_out > 0 {
+        let names: Vec<&str> = markers
+            .labels
+            .iter()
+            .zip(&outputs)
+            .filter(|(_, o)| **o)
+            .map(|(l, _)| l.as_str())
+            .take(4)
+            .collect();
+        out.warnings.push(bodies::BodyWarning {
+            body: None,
+            kind: "excluded-markers",
+            message: format!(
+                "{n_out} points are model outputs (angles, forces, moments, powers), not markers, and join no body: {}{}",
+                names.join(", "),
+                if n_out > names.len() { ", ..." } else { "" }
+            ),
+        });
+    }
+    out
+}
+
+/// The analysis's warning for a body the builder reported.
+fn warning(w: bodies::BodyWarning) -> AnalysisWarning {
+    AnalysisWarning { body: w.body, kind: w.kind.to_string(), message: w.message }
+}
+
+/// One body's result, for [`annotate`].
+struct BodyResult {
+    seg: Segmentation,
+    markers: Vec<String>,
+    frame: String,
+    bound: Option<(f64, String)>,
 }
 
 /// Analyses a take: every body segmented (in parallel), then primitives and episodes as asked.
@@ -150,7 +200,15 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
             options.model.name()
         )));
     }
-    let mut bodies = take_bodies(take, &options.bodies);
+    if let Some(max) = options.max_len.filter(|&m| m < options.min_len.max(1)) {
+        return Err(Error::Invalid(format!(
+            "--max-len {max} is shorter than --min-len {}: no segment length is allowed",
+            options.min_len.max(1)
+        )));
+    }
+    let found = take_bodies(take, &options.bodies);
+    let mut warnings: Vec<AnalysisWarning> = found.warnings.into_iter().map(warning).collect();
+    let mut bodies = found.bodies;
     if !options.only.is_empty() {
         for name in &options.only {
             if !bodies.iter().any(|(b, _)| &b.name == name) {
@@ -173,50 +231,190 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         }
     }
     bodies.retain(|(b, _)| !options.exclude.contains(&b.name));
-    if bodies.is_empty() {
+    // A body that cannot see any motion is reported, never segmented into an exact 0.
+    bodies.retain(|(b, t)| {
+        let reason = match t.motion() {
+            None => Some("no valid sample".to_string()),
+            Some(m) if m <= bodies::STILL_METRES => Some(match (b.kind, b.joint.is_some()) {
+                (BodyKind::Rotation, true) => {
+                    "its rotation never changes (it moves only with its parent)".into()
+                }
+                (BodyKind::Rotation, false) => format!("its markers do not move in its frame ({})", b.frame),
+                (BodyKind::Translation, _) => "it never moves".into(),
+            }),
+            Some(_) => None,
+        };
+        if let Some(reason) = &reason {
+            warnings.push(AnalysisWarning {
+                body: Some(b.name.clone()),
+                kind: "unmodellable-body".into(),
+                message: format!("body {}: not segmented: {reason}", b.name),
+            });
+        }
+        reason.is_none()
+    });
+    if let (true, BodySource::Set(set), Some(m)) = (bodies.is_empty(), &options.bodies, take.markers.as_ref())
+        && warnings.iter().all(|w| w.kind == "unbuilt-body" || w.kind == "excluded-markers")
+    {
+        let names: Vec<&str> = m.labels.iter().map(String::as_str).take(12).collect();
         return Err(Error::Invalid(format!(
-            "{}: no rigid body to segment (no skeleton, no markers)",
-            take.source.file_name
+            "{}: the marker set \"{}\" names none of the take's {} markers ({}{})",
+            take.source.file_name,
+            set.name,
+            m.count(),
+            names.join(", "),
+            if m.count() > names.len() { ", ..." } else { "" }
+        )));
+    }
+    if bodies.is_empty() {
+        let why: Vec<&str> = warnings.iter().map(|w| w.message.as_str()).take(3).collect();
+        return Err(Error::NothingToSegment(format!(
+            "{}: no rigid body to segment ({})",
+            take.source.file_name,
+            if why.is_empty() {
+                if take.skeleton.is_none() && take.markers.is_none() {
+                    "no skeleton, no markers".to_string()
+                } else {
+                    "no body could be built".to_string()
+                }
+            } else {
+                why.join("; ")
+            }
         )));
     }
     if take.frames == 0 {
-        return Err(Error::Invalid(format!("{}: no frames to segment", take.source.file_name)));
+        return Err(Error::NothingToSegment(format!("{}: no frames to segment", take.source.file_name)));
     }
-    let model = match options.model {
+    if options.min_len > take.frames {
+        warnings.push(AnalysisWarning {
+            body: None,
+            kind: "min-len".into(),
+            message: format!(
+                "--min-len {} is longer than the take ({} frames): every body is one segment",
+                options.min_len, take.frames
+            ),
+        });
+    }
+    let rotation_model = match options.model {
         ModelChoice::Linear => Model::Linear,
         ModelChoice::NewtonDirect => Model::NewtonDirect,
         _ => Model::Newton,
     };
+    let model_of = |b: &RigidBody| match b.kind {
+        BodyKind::Rotation => rotation_model,
+        BodyKind::Translation => Model::Translation,
+    };
     let request = request(options, take.frames);
-    let results: Vec<(Result<Segmentation>, f64)> = {
+    type Done = (Result<(segment::Outcome, Option<segment::Outcome>)>, f64);
+    let results: Vec<Done> = {
         use rayon::prelude::*;
         // Largest bodies first (markers, as every body has the same frames), each taken by the next free
         // thread, so that no long body starts last and runs alone.
         let mut order: Vec<usize> = (0..bodies.len()).collect();
         order.sort_by_key(|&i| std::cmp::Reverse(bodies[i].1.markers));
-        let mut done: Vec<(usize, (Result<Segmentation>, f64))> = order
+        let mut done: Vec<(usize, Done)> = order
             .into_iter()
             .par_bridge()
             .map(|i| {
                 let (b, t) = &bodies[i];
                 let t0 = Instant::now();
-                let r = segment::segment_body(b, t, model, &request);
+                let model = model_of(b);
+                let r = segment::segment_body_checked(b, t, model, &request).and_then(|first| {
+                    // The default bound is a default: a body that cannot meet it gets the least it can.
+                    let again = match (&first, options.solver_is_default, request.solver) {
+                        (segment::Outcome::Infeasible { least, .. }, true, Solver::MaxErrorLinf(_)) => {
+                            let fallback = Request { solver: Solver::MaxErrorLinf(*least), ..request };
+                            Some(segment::segment_body_checked(b, t, model, &fallback)?)
+                        }
+                        _ => None,
+                    };
+                    Ok((first, again))
+                });
                 (i, (r, t0.elapsed().as_secs_f64()))
             })
             .collect();
         done.sort_by_key(|(i, _)| *i);
         done.into_iter().map(|(_, r)| r).collect()
     };
-    let mut segs = Vec::with_capacity(results.len());
+    let mut done = Vec::with_capacity(results.len());
     let mut timings = Vec::with_capacity(results.len());
+    let bound_text = |s: Solver| match s {
+        Solver::MaxErrorLinf(d) => format!("--max-error-linf {d}"),
+        Solver::MaxError(d) => format!("--max-error {d}"),
+        Solver::K(k) => format!("--segments {k}"),
+        Solver::Penalised(p) => format!("--penalty {p}"),
+    };
     for ((b, _), (r, secs)) in bodies.iter().zip(results) {
-        let s = r.map_err(|e| Error::Invalid(format!("{}: body {}: {e}", take.source.file_name, b.name)))?;
-        segs.push(s);
+        let (first, again) =
+            r.map_err(|e| Error::Invalid(format!("{}: body {}: {e}", take.source.file_name, b.name)))?;
+        let (seg, bound) = match (first, again) {
+            (segment::Outcome::Segmented(s), _) => (s, None),
+            (segment::Outcome::Infeasible { least, .. }, Some(segment::Outcome::Segmented(s))) => {
+                let reason = format!(
+                    "the default bound ({}) cannot be met; {least:.4} m is the least this body can meet (to 0.1%)",
+                    bound_text(request.solver)
+                );
+                warnings.push(AnalysisWarning {
+                    body: Some(b.name.clone()),
+                    kind: "fallback-bound".into(),
+                    message: format!("body {}: segmented under {least:.4} m: {reason}", b.name),
+                });
+                (s, Some((least, reason)))
+            }
+            (segment::Outcome::Infeasible { least, message }, _) => {
+                let unit = if matches!(request.solver, Solver::MaxError(_)) { "m²" } else { "m" };
+                let text = format!(
+                    "body {}: not segmented: {message}; the least bound it can meet is {least:.6} {unit} (or leave it out with --exclude-body {})",
+                    b.name, b.name
+                );
+                if options.strict {
+                    return Err(Error::Invalid(format!("{}: {text}", take.source.file_name)));
+                }
+                warnings.push(AnalysisWarning {
+                    body: Some(b.name.clone()),
+                    kind: "infeasible-bound".into(),
+                    message: text,
+                });
+                continue;
+            }
+        };
         timings.push(Timing { body: b.name.clone(), seconds: secs });
+        done.push(BodyResult { seg, markers: b.marker_names.clone(), frame: b.frame.clone(), bound });
     }
-    let markers: Vec<Vec<String>> = bodies.iter().map(|(b, _)| b.marker_names.clone()).collect();
-    let annotation = annotate(take.frame_rate, take.frames, &segs, &markers, options)?;
+    if done.is_empty() {
+        let why: Vec<&str> = warnings.iter().rev().map(|w| w.message.as_str()).take(2).collect();
+        return Err(Error::Invalid(format!(
+            "{}: no body could be segmented: {}",
+            take.source.file_name,
+            why.join("; ")
+        )));
+    }
+    let segs: Vec<Segmentation> = done.iter().map(|d| d.seg.clone()).collect();
+    let markers: Vec<Vec<String>> = done.iter().map(|d| d.markers.clone()).collect();
+    let mut annotation = annotate(take.frame_rate, take.frames, &segs, &markers, options)?;
+    for (body, d) in annotation.bodies.iter_mut().zip(&done) {
+        body.frame = Some(d.frame.clone());
+        if let Some((least, reason)) = &d.bound {
+            body.bound = Some(*least);
+            body.bound_reason = Some(reason.clone());
+        }
+    }
+    annotation.warnings = warnings;
     Ok((annotation, timings))
+}
+
+/// The annotation of a take with nothing to segment (no skeleton or markers, none that moves, no
+/// frames): no bodies, and the reason as its one warning. What `segment` prints for such a take, so that
+/// the defaults finish on every file the readers read.
+pub fn nothing_to_segment(take: &Take, options: &Options, why: &str) -> Result<Annotation> {
+    let plain = Options { episodes: None, primitives: None, ..options.clone() };
+    let mut a = annotate(take.frame_rate, take.frames, &[], &[], &plain)?;
+    a.warnings.push(AnalysisWarning {
+        body: None,
+        kind: "nothing-to-segment".into(),
+        message: why.to_string(),
+    });
+    Ok(a)
 }
 
 /// Analyses a plain multichannel signal (CSV/NPY) as one body named "signal", with `l2` or `poly`.
@@ -281,6 +479,10 @@ fn primitive_vector(model: ModelChoice, params: &[f64], duration: usize) -> (Vec
                 vec!["omega", "tau", "axis_x", "axis_y", "axis_z", "duration"],
             )
         }
+        ModelChoice::Translation if params.len() >= 6 => (
+            vec![params[0], params[1], params[2], params[3], params[4], params[5], d],
+            vec!["vx", "vy", "vz", "ax", "ay", "az", "duration"],
+        ),
         ModelChoice::Linear => {
             // per-marker velocity (3 per marker): the mean velocity vector and the mean speed
             let m = (params.len() / 3).max(1);
@@ -297,6 +499,33 @@ fn primitive_vector(model: ModelChoice, params: &[f64], duration: usize) -> (Vec
         _ => {
             let mean = if params.is_empty() { 0.0 } else { params.iter().sum::<f64>() / params.len() as f64 };
             (vec![mean, d], vec!["level", "duration"])
+        }
+    }
+}
+
+/// Labels for the translation model: whether the body stays or goes, and which way (world +Y up), from its
+/// mean velocity over the segment `v + ½·a·d` (metres per frame): below 0.5 mm per frame it stays.
+struct TranslationLabeller {
+    body: String,
+}
+
+impl Labeller for TranslationLabeller {
+    fn label(&self, names: &[&str], values: &[f64]) -> String {
+        let get =
+            |n: &str| names.iter().position(|&x| x == n).and_then(|i| values.get(i)).copied().unwrap_or(0.0);
+        let d = get("duration");
+        let v = [
+            get("vx") + 0.5 * get("ax") * d,
+            get("vy") + 0.5 * get("ay") * d,
+            get("vz") + 0.5 * get("az") * d,
+        ];
+        let horizontal = v[0].hypot(v[2]);
+        if horizontal.hypot(v[1]) < 5e-4 {
+            format!("{} stays", self.body)
+        } else if v[1].abs() > horizontal {
+            format!("{} {}", self.body, if v[1] > 0.0 { "rises" } else { "sinks" })
+        } else {
+            format!("{} travels", self.body)
         }
     }
 }
@@ -366,6 +595,8 @@ fn annotate(
     let mut body_symbols: Vec<Vec<u32>> = Vec::new();
     let mut body_labels: Vec<std::collections::BTreeMap<u32, String>> = Vec::new();
     for (s, names) in segs.iter().zip(markers) {
+        // translation bodies take their own model whatever --model says
+        let body_model = if s.model == "translation" { ModelChoice::Translation } else { options.model };
         let mut body = BodyAnnotation {
             name: s.body.clone(),
             markers: names.clone(),
@@ -383,7 +614,7 @@ fn annotate(
                     end_time: seconds(g.end),
                     error: g.error,
                     error_linf: g.error_linf,
-                    params: param_map(options.model, &g.params),
+                    params: param_map(body_model, &g.params),
                     symbol: None,
                     label: None,
                 })
@@ -397,16 +628,17 @@ fn annotate(
             let mut vectors = Vec::with_capacity(s.segments.len());
             let mut dims: Vec<&str> = Vec::new();
             for g in &s.segments {
-                let (v, n) = primitive_vector(options.model, &g.params, g.end - g.start);
+                let (v, n) = primitive_vector(body_model, &g.params, g.end - g.start);
                 vectors
                     .push(v.into_iter().map(|x| if x.is_finite() { x } else { 0.0 }).collect::<Vec<f64>>());
                 dims = n;
             }
             let q = fit_quantizer(q, dims.len());
-            let labeller: Box<dyn Labeller> = match options.model {
+            let labeller: Box<dyn Labeller> = match body_model {
                 ModelChoice::Newton | ModelChoice::NewtonDirect => {
                     Box::new(NewtonLabeller::new(s.body.clone()))
                 }
+                ModelChoice::Translation => Box::new(TranslationLabeller { body: s.body.clone() }),
                 _ => Box::new(PlainLabeller { body: s.body.clone() }),
             };
             let quantized = primitives::quantize(&vectors, &q, &dims, labeller.as_ref())?;
@@ -497,6 +729,7 @@ fn fit_quantizer(q: &Quantizer, dims: usize) -> Quantizer {
 fn param_map(model: ModelChoice, params: &[f64]) -> std::collections::BTreeMap<String, f64> {
     let named: &[&str] = match model {
         ModelChoice::Newton | ModelChoice::NewtonDirect => &["omega", "tau", "axis_x", "axis_y", "axis_z"],
+        ModelChoice::Translation => &["vx", "vy", "vz", "ax", "ay", "az"],
         _ => &[],
     };
     params

@@ -44,6 +44,10 @@ pub enum Error {
     /// A request that does not fit the data (a bad option value, an empty take to segment, ...).
     #[error("{0}")]
     Invalid(String),
+    /// A take that holds nothing the analysis can use: no body to segment (no skeleton, no markers, or
+    /// none that moves), no frames. A converter writes such a take without annotation.
+    #[error("{0}")]
+    NothingToSegment(String),
 }
 
 impl Error {

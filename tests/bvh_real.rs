@@ -22,9 +22,9 @@ fn data_dir() -> Option<PathBuf> {
 /// MANIFEST facts per BVH file name: `joints=55 (+15 End Sites); channels=168 {6: 1, 3: 54}; ...`.
 struct Facts {
     joints: usize,
-    end_sites: usize,
-    channels: usize,
-    per_joint: BTreeMap<usize, usize>,
+    end_sites: Option<usize>,
+    channels: Option<usize>,
+    per_joint: Option<BTreeMap<usize, usize>>,
     frames: usize,
     frame_time: f64,
 }
@@ -41,21 +41,23 @@ fn manifest(dir: &Path) -> BTreeMap<String, Facts> {
     for line in text.lines() {
         let Some(name) = line.split('\t').next().and_then(|f| f.strip_prefix("bvh/")) else { continue };
         let facts = line.split("||").nth(1).expect("facts column");
-        let hist = &facts[facts.find("channels=").unwrap()..];
-        let hist = &hist[hist.find('{').unwrap() + 1..hist.find('}').unwrap()];
-        let per_joint = hist
-            .split(',')
-            .map(|kv| {
-                let (k, v) = kv.split_once(':').unwrap();
-                (k.trim().parse().unwrap(), v.trim().parse().unwrap())
-            })
-            .collect();
+        // Some rows (the CMU exercise conversions) state joints, frames and frame time only.
+        let per_joint = facts.find("channels=").map(|at| {
+            let hist = &facts[at..];
+            let hist = &hist[hist.find('{').unwrap() + 1..hist.find('}').unwrap()];
+            hist.split(',')
+                .map(|kv| {
+                    let (k, v) = kv.split_once(':').unwrap();
+                    (k.trim().parse().unwrap(), v.trim().parse().unwrap())
+                })
+                .collect()
+        });
         out.insert(
             name.to_string(),
             Facts {
                 joints: number_after(facts, "joints=") as usize,
-                end_sites: number_after(facts, "(+") as usize,
-                channels: number_after(facts, "channels=") as usize,
+                end_sites: facts.contains("(+").then(|| number_after(facts, "(+") as usize),
+                channels: facts.contains("channels=").then(|| number_after(facts, "channels=") as usize),
                 per_joint,
                 frames: number_after(facts, "frames=") as usize,
                 frame_time: number_after(facts, "frame_time="),
@@ -87,17 +89,19 @@ fn every_file_reads_and_matches_the_manifest() {
         let take = mocapseg::read::open(path, &ReadOptions::default()).unwrap_or_else(|e| panic!("{e}"));
         let sk = take.skeleton.as_ref().unwrap();
         assert_eq!(sk.joints.len(), f.joints, "{name}: joints");
-        assert_eq!(
-            sk.joints.iter().map(|j| j.end_sites.len()).sum::<usize>(),
-            f.end_sites,
-            "{name}: end sites"
-        );
-        assert_eq!(sk.joints.iter().map(|j| j.channels.len()).sum::<usize>(), f.channels, "{name}: channels");
-        let mut hist = BTreeMap::new();
-        for j in &sk.joints {
-            *hist.entry(j.channels.len()).or_insert(0usize) += 1;
+        if let Some(e) = f.end_sites {
+            assert_eq!(sk.joints.iter().map(|j| j.end_sites.len()).sum::<usize>(), e, "{name}: end sites");
         }
-        assert_eq!(hist, f.per_joint, "{name}: channels per joint");
+        if let Some(c) = f.channels {
+            assert_eq!(sk.joints.iter().map(|j| j.channels.len()).sum::<usize>(), c, "{name}: channels");
+        }
+        if let Some(per_joint) = &f.per_joint {
+            let mut hist = BTreeMap::new();
+            for j in &sk.joints {
+                *hist.entry(j.channels.len()).or_insert(0usize) += 1;
+            }
+            assert_eq!(&hist, per_joint, "{name}: channels per joint");
+        }
         assert_eq!(take.frames, f.frames, "{name}: frames");
         let ft = 1.0 / take.frame_rate;
         assert!((ft - f.frame_time).abs() <= 1e-6 * ft, "{name}: frame time {ft} vs {}", f.frame_time);

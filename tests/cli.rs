@@ -214,7 +214,9 @@ fn segment_json_is_contiguous_covers_the_take_and_has_k_segments() {
         let bodies = v["bodies"].as_array().unwrap();
         assert!(!bodies.is_empty());
         for b in bodies {
-            assert!(b["name"].is_string() && b["model"] == "newton" && b["solver"] == "k", "{b}");
+            // rotation bodies take --model's newton; translation bodies (the root's path) their own model
+            assert!(b["name"].is_string() && (b["model"] == "newton" || b["model"] == "translation"), "{b}");
+            assert!(b["solver"] == "k", "{b}");
             let segs = b["segments"].as_array().unwrap();
             assert_eq!(segs.len(), k, "{input} {}", b["name"]);
             let mut at = 0;

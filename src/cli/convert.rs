@@ -19,15 +19,17 @@ pub fn write_take(
     analysis: Option<&mocapseg::analysis::Options>,
 ) -> anyhow::Result<()> {
     let mut options = mocapseg::write::WriteOptions::default();
-    let nothing = take.frames == 0
-        || mocapseg::analysis::take_bodies(take, &mocapseg::analysis::BodySource::Auto).is_empty();
-    match analysis {
-        Some(_) if nothing => eprintln!(
-            "mocapseg: warning: {}: no rigid body to segment (no skeleton, no markers, or no frames): written without annotation",
-            take.source.file_name
-        ),
-        Some(analysis) => options.annotation = Some(mocapseg::analysis::analyse_take(take, analysis)?.0),
-        None => {}
+    if let Some(analysis) = analysis {
+        match mocapseg::analysis::analyse_take(take, analysis) {
+            Ok((annotation, _)) => {
+                super::print_analysis_warnings(take, &annotation);
+                options.annotation = Some(annotation);
+            }
+            Err(mocapseg::Error::NothingToSegment(why)) => {
+                eprintln!("mocapseg: warning: {why}: written without annotation")
+            }
+            Err(e) => return Err(e.into()),
+        }
     }
     mocapseg::write::write_any(take, output, &options)?;
     Ok(())

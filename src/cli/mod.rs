@@ -292,6 +292,14 @@ pub fn print_warnings(take: &mocapseg::Take) {
     }
 }
 
+/// Prints the analysis's warnings (bodies it could not build, model, or fit under the bound asked), one
+/// line each, on stderr.
+pub fn print_analysis_warnings(take: &mocapseg::Take, annotation: &mocapseg::annotation::Annotation) {
+    for w in &annotation.warnings {
+        eprintln!("mocapseg: warning: {}: {}", take.source.file_name, w.message);
+    }
+}
+
 /// Prints `text` and a newline on stdout. A closed pipe (`mocapseg … | head`) ends the output quietly
 /// instead of panicking as `println!` does.
 pub fn emit(text: &str) -> anyhow::Result<()> {

@@ -23,7 +23,17 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
     } else {
         let take = args.read.load(&args.input)?;
         print_warnings(&take);
-        analysis::analyse_take(&take, &options)?
+        match analysis::analyse_take(&take, &options) {
+            Ok((annotation, timings)) => {
+                super::print_analysis_warnings(&take, &annotation);
+                (annotation, timings)
+            }
+            Err(mocapseg::Error::NothingToSegment(why)) => {
+                eprintln!("mocapseg: warning: {why}");
+                (analysis::nothing_to_segment(&take, &options, &why)?, Vec::new())
+            }
+            Err(e) => return Err(e.into()),
+        }
     };
     if args.json {
         super::emit(&serde_json::to_string_pretty(&annotation)?)?;
@@ -168,6 +178,7 @@ impl AnalysisArgs {
             only: self.body.clone(),
             exclude: self.exclude_body.clone(),
             strict: self.strict,
+            solver_is_default: solvers.iter().all(|&s| !s),
             primitives,
             episodes,
             whole_body: match self.whole_body.as_deref() {

@@ -5,7 +5,8 @@
 //! models"): a [`cost::Cost`] answers the error of fitting frames `[a, b)` of one body; a solver in
 //! [`mod@solve`] finds the optimal key frames for any cost.
 //! - models: [`linear::Linear`] (Fig. 2), [`newton::Newton`] (eq. 6–7, fast O(1)-per-edge formulation) and
-//!   [`newton::NewtonDirect`] (the direct per-segment fit, for tests and comparison), [`signal::L2`],
+//!   [`newton::NewtonDirect`] (the direct per-segment fit, for tests and comparison),
+//!   [`translation::Translation`] (constant acceleration of points: where a body goes), [`signal::L2`],
 //!   [`signal::Poly`] for any signal ([`signal_io`] reads CSV and NPY);
 //! - solvers: [`solve::segments_k`], [`solve::max_error`], [`solve::max_error_linf`],
 //!   [`solve::penalised`].
@@ -24,6 +25,7 @@ pub mod signal;
 pub mod signal_io;
 mod simd;
 pub mod solve;
+pub mod translation;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -128,6 +130,8 @@ pub enum Model {
     Linear,
     Newton,
     NewtonDirect,
+    /// Constant acceleration of each point ([`translation::Translation`]): where a body goes.
+    Translation,
 }
 
 /// A segmentation request: solver and length constraints.
@@ -164,7 +168,81 @@ pub fn segment_body(
         Model::Linear => run(linear::Linear::new(traj), &body.name, request),
         Model::Newton => run(newton::Newton::new(traj), &body.name, request),
         Model::NewtonDirect => run(newton::NewtonDirect::new(traj), &body.name, request),
+        Model::Translation => run(translation::Translation::new(traj), &body.name, request),
     }
+}
+
+/// What [`segment_body_checked`] found: a segmentation, or that the requested bound cannot be met.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    Segmented(Segmentation),
+    /// No segmentation meets the bound; `least` is the least bound that can be met (L∞: to 0.1%, from
+    /// above; sum: the least total error any segmentation has).
+    Infeasible {
+        least: f64,
+        message: String,
+    },
+}
+
+/// [`segment_body`], except that a bounded solver whose bound cannot be met says so with the least bound
+/// that can (instead of failing), so that the caller can report it or fall back to it.
+pub fn segment_body_checked(
+    body: &RigidBody,
+    traj: &BodyTrajectories,
+    model: Model,
+    request: &Request,
+) -> Result<Outcome> {
+    fn run<C: Cost>(cost: C, name: &str, request: &Request) -> Result<Outcome> {
+        match solve(&cost, request) {
+            Ok(sol) => Ok(Outcome::Segmented(Segmentation::from_solution(&cost, &sol, name, request))),
+            Err(e) => {
+                let least = match request.solver {
+                    Solver::MaxErrorLinf(d) => least_linf_bound(&cost, request.constraints, d),
+                    Solver::MaxError(_) => {
+                        solve::penalised(&cost, 0.0, request.constraints).ok().map(|s| s.total_error)
+                    }
+                    _ => None,
+                };
+                match least {
+                    Some(least) => Ok(Outcome::Infeasible { least, message: e.to_string() }),
+                    None => Err(e),
+                }
+            }
+        }
+    }
+    match model {
+        Model::Linear => run(linear::Linear::new(traj), &body.name, request),
+        Model::Newton => run(newton::Newton::new(traj), &body.name, request),
+        Model::NewtonDirect => run(newton::NewtonDirect::new(traj), &body.name, request),
+        Model::Translation => run(translation::Translation::new(traj), &body.name, request),
+    }
+}
+
+/// The least L∞ bound (metres) that the L∞ solver can meet on this cost, to 0.1% from above, searching up
+/// from an infeasible `from`: doubling until feasible, then bisecting on a log scale. `None` when even a
+/// bound of 2⁶⁰ times `from` fails (no segmentation at all under the length constraints).
+pub fn least_linf_bound<C: Cost + ?Sized>(cost: &C, cons: Constraints, from: f64) -> Option<f64> {
+    let feasible = |d: f64| solve::max_error_linf(cost, d, cons).is_ok();
+    let mut lo = if from > 0.0 { from } else { 1e-9 };
+    let mut hi = lo * 2.0;
+    let mut tries = 0;
+    while !feasible(hi) {
+        lo = hi;
+        hi *= 2.0;
+        tries += 1;
+        if tries > 60 || !hi.is_finite() {
+            return None;
+        }
+    }
+    while hi / lo > 1.001 {
+        let mid = (lo * hi).sqrt();
+        if feasible(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Some(hi)
 }
 
 /// Segments every body in parallel (rayon), one result per body in input order.
@@ -177,4 +255,4 @@ pub fn segment_bodies(
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

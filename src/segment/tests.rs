@@ -6,6 +6,7 @@ use super::linear::Linear;
 use super::newton::{Build, Newton, NewtonDirect};
 use super::signal::{L2, Poly, Signal};
 use super::solve;
+use super::translation::Translation;
 use crate::bodies::BodyTrajectories;
 
 /// A small deterministic generator (xorshift64*), so the tests need no extra dependency.
@@ -206,6 +207,7 @@ fn body_costs_match_brute_force() {
             check_all_solvers(&Linear::new(&t), cons, &mut rng, &format!("linear #{trial}"));
             check_all_solvers(&Newton::new(&t), cons, &mut rng, &format!("newton #{trial}"));
             check_all_solvers(&NewtonDirect::new(&t), cons, &mut rng, &format!("newton-direct #{trial}"));
+            check_all_solvers(&Translation::new(&t), cons, &mut rng, &format!("translation #{trial}"));
         }
     }
 }
