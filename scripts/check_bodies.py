@@ -95,18 +95,34 @@ def bvh_moving_joints(path):
 
 
 def c3d_units(path):
-    try:
-        e = ezc3d.c3d(path, ignore_bad_formatting=True)
+    """(metres per unit or None, the POINT group as a dict of name -> {"value": [...]})."""
+    scale = {"mm": 0.001, "cm": 0.01, "m": 1.0, "in": 0.0254}
+    try:  # ezc3d's lenient mode crashes the process on some damaged files: strict only
+        e = ezc3d.c3d(path)
         u = e["parameters"]["POINT"].get("UNITS", {}).get("value", [""])
-        u = (u[0] if u else "").strip().lower()
-        return {"mm": 0.001, "cm": 0.01, "m": 1.0, "in": 0.0254}.get(u), e["parameters"]["POINT"]
+        return scale.get((u[0] if u else "").strip().lower()), e["parameters"]["POINT"]
+    except Exception:  # noqa: BLE001
+        pass
+    try:
+        import c3d as pyc3d
+
+        with open(path, "rb") as h:
+            r = pyc3d.Reader(h)
+            g = r.get("POINT")
+            point = {}
+            for k in ("UNITS", "ANGLES", "FORCES", "MOMENTS", "POWERS", "REACTIONS", "SCALARS"):
+                p = g.get(k) if g is not None else None
+                if p is not None:
+                    point[k] = {"value": list(p.string_array) if p.dimensions and len(p.dimensions) > 1 else [p.string_value]}
+            u = point.get("UNITS", {}).get("value", [""])
+            return scale.get((u[0] if u else "").strip().lower()), point
     except Exception:  # noqa: BLE001
         return None, {}
 
 
 def c3d_moving_markers(path):
-    d, _ = read_ezc3d(path, lenient=True)
-    if d is None:
+    d, _ = read_ezc3d(path)
+    if d is None or d["pos"].shape[1] == 0:  # ezc3d takes the point count from parameters only
         d, err = read_pyc3d(path)
         if d is None:
             raise RuntimeError(f"neither ezc3d nor py-c3d reads it: {err}")
