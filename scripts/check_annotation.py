@@ -55,6 +55,11 @@ def main():
             problems.append(f"segment failed: {seg.stderr.strip()}")
         else:
             doc = json.loads(seg.stdout)
+            nothing = not doc["bodies"] and any(w["kind"] == "nothing-to-segment" for w in doc.get("warnings", []))
+            if nothing and doc_glb is None and doc_gltf is None and doc_usd is None:
+                without += 1
+                print(f"{inp}: nothing to segment (an empty annotation, exit 0); written without annotation")
+                continue
             if doc_glb != doc:
                 problems.append("GLB annotation differs from segment --json")
             if doc_gltf != doc:
