@@ -30,7 +30,7 @@ pub struct Take {
     pub first_frame: i64,
     /// Skeletal animation (BVH), if any.
     pub skeleton: Option<Skeleton>,
-    /// Marker trajectories (C3D), if any.
+    /// Marker trajectories (C3D, TRC), if any.
     pub markers: Option<Markers>,
     /// Events (C3D `EVENT` group and header event table).
     pub events: Vec<Event>,
@@ -63,6 +63,8 @@ impl Take {
 pub enum Format {
     Bvh,
     C3d,
+    /// Motion Analysis / OpenSim marker trajectories.
+    Trc,
 }
 
 /// The axis that points up in the source.

@@ -14,8 +14,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use mocapseg::read::ReadOptions;
 use mocapseg::take::UpAxis;
 
-/// mocapseg: motion capture (C3D, BVH) in; optimal segmentation, motion primitives and episodes; annotated
-/// glTF / GLB, USD, BVH and C3D out.
+/// mocapseg: motion capture (C3D, BVH, TRC) in; optimal segmentation, motion primitives and episodes; annotated
+/// glTF / GLB, USD, BVH, C3D and TRC out.
 #[derive(Debug, Parser)]
 #[command(name = "mocapseg", version, about, long_about = None)]
 pub struct Cli {
@@ -29,7 +29,8 @@ pub enum Command {
     ///
     /// Example: mocapseg inspect samples/c3dorg-s03_gait-pig.c3d --json
     Inspect(InspectArgs),
-    /// Convert a capture; the output format follows OUTPUT's extension (.glb, .gltf, .usda, .bvh, .c3d).
+    /// Convert a capture; the output format follows OUTPUT's extension (.glb, .gltf, .usda, .bvh, .c3d,
+    /// .trc).
     ///
     /// Example: mocapseg convert samples/xia_angry_13_000.bvh -o out.glb
     Convert(ConvertArgs),
@@ -40,7 +41,7 @@ pub enum Command {
     ///
     /// Example: mocapseg segment samples/xia_angry_13_000.bvh --model newton --segments 6 --json
     Segment(SegmentArgs),
-    /// Convert many captures (files or folders, searched for .bvh and .c3d), every core busy; a bad file
+    /// Convert many captures (files or folders, searched for .bvh, .c3d and .trc), every core busy; a bad file
     /// is reported in one line and the rest go on. Exit 1 if any failed.
     ///
     /// Example: mocapseg batch ../mocap-library -o converted --to glb --shard 3/8
@@ -135,7 +136,7 @@ impl InputArgs {
 
 #[derive(Debug, Args)]
 pub struct InspectArgs {
-    /// A .c3d or .bvh file.
+    /// A capture file (.c3d, .bvh, .trc).
     pub file: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -146,9 +147,9 @@ pub struct InspectArgs {
 
 #[derive(Debug, Args)]
 pub struct ConvertArgs {
-    /// A .c3d or .bvh file.
+    /// A capture file (.c3d, .bvh, .trc).
     pub input: PathBuf,
-    /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh or .c3d.
+    /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh, .c3d or .trc.
     #[arg(short, long)]
     pub output: PathBuf,
     #[command(flatten)]
@@ -242,14 +243,14 @@ pub struct AnalysisArgs {
 
 #[derive(Debug, Args)]
 pub struct BatchArgs {
-    /// Files or folders (searched recursively for .bvh and .c3d).
+    /// Files or folders (searched recursively for .bvh, .c3d and .trc).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output folder; each input's path below its folder argument is kept.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Output format.
-    #[arg(long, default_value = "glb", value_parser = ["glb", "gltf", "usda", "bvh", "c3d"])]
+    #[arg(long, default_value = "glb", value_parser = ["glb", "gltf", "usda", "bvh", "c3d", "trc"])]
     pub to: String,
     /// Convert only shard i of n (1-based) of the sorted file list, e.g. for a cluster job array.
     #[arg(long, value_name = "I/N")]

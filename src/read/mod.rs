@@ -10,6 +10,7 @@ use crate::{Error, Result, Take};
 
 pub mod bvh;
 pub mod c3d;
+pub mod trc;
 
 /// Options a reader needs from the user.
 #[derive(Debug, Clone, Default)]
@@ -19,9 +20,9 @@ pub struct ReadOptions {
     pub bvh_unit: Option<String>,
 }
 
-/// Reads a C3D or BVH file into a Take.
+/// Reads a capture (C3D, BVH, TRC) into a Take.
 pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
-    if has_extension(path, "c3d") {
+    if sniff_file(path)? == Some(Format::C3d) {
         return c3d::open(path); // streams the data: peak memory near the Take's size
     }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
@@ -34,9 +35,10 @@ pub fn read_bytes(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Ta
     match detect(path, bytes) {
         Some(Format::Bvh) => bvh::read(path, bytes, options),
         Some(Format::C3d) => c3d::read(path, bytes),
+        Some(Format::Trc) => trc::read(path, bytes),
         _ => Err(Error::Unsupported {
             file: path.to_path_buf(),
-            message: format!("not a C3D or BVH file ({} bytes)", bytes.len()),
+            message: format!("not a C3D, BVH or TRC file ({} bytes)", bytes.len()),
         }),
     }
 }
@@ -52,14 +54,24 @@ pub fn detect(path: &Path, bytes: &[u8]) -> Option<Format> {
     if bytes.len() >= 512 && bytes.get(1) == Some(&0x50) {
         return Some(Format::C3d);
     }
+    if trc::sniff(bytes) {
+        return Some(Format::Trc);
+    }
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
     match ext.as_deref() {
         Some("bvh") => Some(Format::Bvh),
         Some("c3d") => Some(Format::C3d),
+        Some("trc") => Some(Format::Trc),
         _ => None,
     }
 }
 
-fn has_extension(path: &Path, ext: &str) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext))
+/// The format of a file on disk from its first 512 bytes (content first, then extension), without
+/// reading the rest.
+fn sniff_file(path: &Path) -> Result<Option<Format>> {
+    use std::io::Read;
+    let mut head = Vec::with_capacity(512);
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    file.take(512).read_to_end(&mut head).map_err(|e| Error::io(path, e))?;
+    Ok(detect(path, &head))
 }

@@ -12,6 +12,7 @@ use crate::{Error, Result};
 pub mod bvh;
 pub mod c3d;
 pub mod gltf;
+pub mod trc;
 pub mod usd;
 pub mod usd_annotation;
 
@@ -69,6 +70,7 @@ pub enum OutputFormat {
     Usda,
     Bvh,
     C3d,
+    Trc,
 }
 
 impl OutputFormat {
@@ -81,9 +83,10 @@ impl OutputFormat {
             "usda" => OutputFormat::Usda,
             "bvh" => OutputFormat::Bvh,
             "c3d" => OutputFormat::C3d,
+            "trc" => OutputFormat::Trc,
             _ => {
                 return Err(Error::Invalid(format!(
-                    "{}: unknown output extension '.{ext}': expected .glb, .gltf, .usda, .bvh or .c3d",
+                    "{}: unknown output extension '.{ext}': expected .glb, .gltf, .usda, .bvh, .c3d or .trc",
                     path.display()
                 )));
             }
@@ -119,5 +122,6 @@ pub fn write_any(take: &crate::Take, path: &Path, options: &WriteOptions) -> Res
         }
         OutputFormat::Bvh => bvh::write(take, path),
         OutputFormat::C3d => c3d::write(take, path),
+        OutputFormat::Trc => trc::write(take, path),
     }
 }

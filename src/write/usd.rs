@@ -853,6 +853,7 @@ fn format_name(format: Format) -> &'static str {
     match format {
         Format::Bvh => "bvh",
         Format::C3d => "c3d",
+        Format::Trc => "trc",
     }
 }
 

@@ -1,0 +1,183 @@
+//! A malformed corpus generated from the real TRC files: truncations, garbage and flipped bytes, words in
+//! number cells, absurd header counts, a missing header. Every case must come back as `Ok` (with arrays
+//! that fit the counts) or as an error that names a line; never a panic (checked with `catch_unwind`). A
+//! proptest adds random mutations.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+
+use mocapseg::Error;
+use proptest::prelude::*;
+
+fn data(name: &str) -> Option<Vec<u8>> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/trc").join(name);
+    match std::fs::read(&p) {
+        Ok(b) => Some(b),
+        Err(_) => {
+            eprintln!("skipping: {} is absent", p.display());
+            None
+        }
+    }
+}
+
+/// Reads `bytes`; fails the test with `what` if the reader panicked, if an error names no line, or if an
+/// Ok take's arrays do not fit its counts. Returns whether it was refused.
+fn check(bytes: &[u8], what: &str) -> bool {
+    let path = PathBuf::from("mutant.trc");
+    match catch_unwind(AssertUnwindSafe(|| mocapseg::read::trc::read(&path, bytes))) {
+        Err(_) => panic!("reader panicked on {what}"),
+        Ok(Ok(take)) => {
+            let m = take.markers.as_ref().expect("markers");
+            let n = take.frames * m.count();
+            assert_eq!((m.positions.len(), m.residuals.len(), m.camera_masks.len()), (n, n, n), "{what}");
+            assert_eq!(m.labels.len(), m.count(), "{what}");
+            assert!(take.frame_rate.is_finite() && take.frame_rate > 0.0, "{what}");
+            for (p, r) in m.positions.iter().zip(&m.residuals) {
+                assert_eq!(*r >= 0.0, p.iter().all(|v| v.is_finite()), "{what}: gap and position disagree");
+            }
+            false
+        }
+        Ok(Err(e)) => {
+            let names_line = match &e {
+                Error::Parse { place: mocapseg::Place::Line(l), .. } => *l >= 1,
+                Error::Limit { message, .. } => message.starts_with("line "),
+                Error::Unsupported { message, .. } => message.starts_with("line "),
+                _ => false,
+            };
+            assert!(names_line, "{what}: error names no line: {e}");
+            assert!(!e.to_string().contains('\n'), "{what}: more than one line: {e}");
+            true
+        }
+    }
+}
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+const FILES: [&str; 6] = [
+    "btk_kaydara_Knee.trc",
+    "btk_motek_ballet_reduced.trc",
+    "btk_nomarkers_10002-20130731010438-Unnamed.trc",
+    "osim_dataWithNaNsOfDifferentCases.trc",
+    "osim_mokka_dataWithBlanksForMissingMarkers.trc",
+    "osim_subject01_walk1.trc",
+];
+
+#[test]
+fn truncations_garbage_and_flips() {
+    for name in FILES {
+        let Some(b) = data(name) else { return };
+        let mut rng = Rng(0x7ac3 ^ b.len() as u64);
+        // Cut inside the first five lines (the header): always refused.
+        let header_end = b.iter().enumerate().filter(|(_, c)| **c == b'\n').nth(3).map(|(i, _)| i).unwrap();
+        for cut in (0..header_end).step_by(7) {
+            assert!(
+                check(&b[..cut], &format!("{name} cut at byte {cut}")),
+                "{name}: header cut at {cut} read"
+            );
+        }
+        for _ in 0..60 {
+            let cut = rng.below(b.len());
+            check(&b[..cut], &format!("{name} cut at byte {cut}"));
+            let mut m = b.clone();
+            let at = rng.below(m.len());
+            let junk: Vec<u8> = (0..1 + rng.below(8)).map(|_| rng.next() as u8).collect();
+            m.splice(at..at, junk);
+            check(&m, &format!("{name}: garbage at {at}"));
+            let mut m = b.clone();
+            for _ in 0..1 + rng.below(4) {
+                let i = rng.below(m.len());
+                m[i] ^= 1 << rng.below(8);
+            }
+            check(&m, &format!("{name}: flipped bytes"));
+        }
+    }
+}
+
+#[test]
+fn words_in_number_cells_and_absurd_counts() {
+    for name in FILES {
+        let Some(b) = data(name) else { return };
+        let text = String::from_utf8(b).unwrap();
+        let lines: Vec<String> = text.split_inclusive('\n').map(String::from).collect();
+        let first_row =
+            lines.iter().position(|l| l.split('\t').next().is_some_and(|c| c.trim() == "1")).unwrap();
+        let mut rng = Rng(0xbeef ^ text.len() as u64);
+        for _ in 0..10 {
+            let r = first_row + rng.below(lines.len() - first_row);
+            let mut m = lines.clone();
+            let mut cells: Vec<String> = m[r].split('\t').map(String::from).collect();
+            let k = 2 + rng.below(cells.len().saturating_sub(3).max(1));
+            cells[k] = ["abc", "inf", "-inf", "1e400", "1.2.3"][rng.below(5)].to_string();
+            m[r] = cells.join("\t");
+            if !m[r].ends_with('\n') {
+                m[r].push('\n');
+            }
+            let what = format!("{name}: {:?} in row {}", cells[k], r + 1);
+            assert!(check(m.concat().as_bytes(), &what), "{what}: read");
+            let e =
+                mocapseg::read::trc::read(Path::new("x.trc"), m.concat().as_bytes()).unwrap_err().to_string();
+            assert!(e.contains(&format!("line {}", r + 1)), "{what}: {e}");
+        }
+        // Absurd header counts: the counts come from the rows, so these read (with a warning).
+        for n in ["4000000000", "18446744073709551615", "99999999999999999999999", "-5"] {
+            let mut m = lines.clone();
+            let keys: Vec<&str> = m[1].split('\t').map(str::trim).collect();
+            let mut vals: Vec<String> = m[2].split('\t').map(|s| s.trim().to_string()).collect();
+            let i = keys.iter().position(|k| *k == "NumMarkers").unwrap();
+            vals[i] = n.to_string();
+            m[2] = vals.join("\t") + "\n";
+            let refused = check(m.concat().as_bytes(), &format!("{name}: NumMarkers {n}"));
+            // A number that is no u64 is refused at line 3; a big one is a warning.
+            assert_eq!(refused, n.parse::<u64>().is_err(), "{name}: NumMarkers {n}");
+        }
+    }
+}
+
+#[test]
+fn a_wide_row_cannot_make_a_huge_take() {
+    // One row with 30 000 markers, then 100 000 short rows: 3e9 samples from 1.2 MB must be refused.
+    let mut s =
+        String::from("PathFileType\t4\t(X/Y/Z)\tx\nDataRate\tUnits\n100\tmm\nFrame#\tTime\nX1\n\n1\t0");
+    s.push_str(&"\t1".repeat(90_000));
+    s.push('\n');
+    for f in 2..100_000 {
+        s.push_str(&format!("{f}\t0\n"));
+    }
+    let e = mocapseg::read::trc::read(Path::new("w.trc"), s.as_bytes()).unwrap_err();
+    assert!(matches!(e, Error::Limit { .. }), "{e}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
+    #[test]
+    fn random_mutations_never_panic(
+        edits in proptest::collection::vec((any::<u32>(), any::<u8>(), 0u8..3), 1..12),
+        cut in any::<u32>(),
+    ) {
+        let Some(mut b) = data("osim_dataWithNaNsOfDifferentCases.trc") else { return Ok(()) };
+        for (at, byte, kind) in edits {
+            let i = at as usize % b.len().max(1);
+            match kind {
+                0 => b[i] = byte,
+                1 => b.insert(i, byte),
+                _ => { b.remove(i); }
+            }
+        }
+        if cut % 3 == 0 {
+            let n = cut as usize % (b.len() + 1);
+            b.truncate(n);
+        }
+        check(&b, "a random mutation");
+    }
+}
