@@ -145,7 +145,7 @@ fn collect(root: &Path, path: &Path, out: &mut Vec<(PathBuf, PathBuf)>) -> std::
 fn is_capture(p: &Path) -> bool {
     matches!(
         p.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
-        Some("bvh" | "c3d" | "trc")
+        Some("bvh" | "c3d" | "trc" | "amc")
     )
 }
 

@@ -14,7 +14,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use mocapseg::read::ReadOptions;
 use mocapseg::take::UpAxis;
 
-/// mocapseg: motion capture (C3D, BVH, TRC) in; optimal segmentation, motion primitives and episodes; annotated
+/// mocapseg: motion capture (C3D, BVH, TRC, ASF/AMC) in; optimal segmentation, motion primitives and episodes; annotated
 /// glTF / GLB, USD, BVH, C3D and TRC out.
 #[derive(Debug, Parser)]
 #[command(name = "mocapseg", version, about, long_about = None)]
@@ -91,6 +91,10 @@ pub struct InputArgs {
     /// foot), recorded in the output's metadata as unit_origin "guess".
     #[arg(long, value_name = "UNIT")]
     pub bvh_unit: Option<String>,
+    /// The ASF skeleton of an AMC motion (default: the .asf beside it with the same subject prefix, e.g.
+    /// cmu_01_01.amc -> cmu_01.asf).
+    #[arg(long, value_name = "PATH")]
+    pub asf: Option<PathBuf>,
     /// The source's up axis, overriding what the file says (C3D: POINT:X_SCREEN/Y_SCREEN, default z;
     /// BVH: y).
     #[arg(long, value_enum)]
@@ -111,7 +115,7 @@ pub enum UpArg {
 
 impl InputArgs {
     pub fn read_options(&self) -> ReadOptions {
-        ReadOptions { bvh_unit: self.bvh_unit.clone() }
+        ReadOptions { bvh_unit: self.bvh_unit.clone(), asf: self.asf.clone() }
     }
 
     /// Reads the file and applies the requested transforms.
@@ -136,7 +140,7 @@ impl InputArgs {
 
 #[derive(Debug, Args)]
 pub struct InspectArgs {
-    /// A capture file (.c3d, .bvh, .trc).
+    /// A capture file (.c3d, .bvh, .trc, .amc, .asf).
     pub file: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -147,7 +151,7 @@ pub struct InspectArgs {
 
 #[derive(Debug, Args)]
 pub struct ConvertArgs {
-    /// A capture file (.c3d, .bvh, .trc).
+    /// A capture file (.c3d, .bvh, .trc, .amc, .asf).
     pub input: PathBuf,
     /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh, .c3d or .trc.
     #[arg(short, long)]

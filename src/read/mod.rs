@@ -8,6 +8,7 @@ use std::path::Path;
 use crate::take::Format;
 use crate::{Error, Result, Take};
 
+pub mod acclaim;
 pub mod bvh;
 pub mod c3d;
 pub mod trc;
@@ -18,9 +19,11 @@ pub struct ReadOptions {
     /// BVH carries no unit: "m", "cm", "mm", "in", "cmu" (CMU/ASF units, 0.0254/0.45 m) or a number of
     /// metres per unit; `None` guesses from the skeleton's size (see `read::bvh`).
     pub bvh_unit: Option<String>,
+    /// The ASF skeleton of an AMC motion; `None` looks beside the AMC ([`acclaim::asf_beside`]).
+    pub asf: Option<std::path::PathBuf>,
 }
 
-/// Reads a capture (C3D, BVH, TRC) into a Take.
+/// Reads a capture (C3D, BVH, TRC, ASF/AMC) into a Take.
 pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
     if sniff_file(path)? == Some(Format::C3d) {
         return c3d::open(path); // streams the data: peak memory near the Take's size
@@ -36,9 +39,10 @@ pub fn read_bytes(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Ta
         Some(Format::Bvh) => bvh::read(path, bytes, options),
         Some(Format::C3d) => c3d::read(path, bytes),
         Some(Format::Trc) => trc::read(path, bytes),
+        Some(Format::Acclaim) => read_acclaim(path, bytes, options),
         _ => Err(Error::Unsupported {
             file: path.to_path_buf(),
-            message: format!("not a C3D, BVH or TRC file ({} bytes)", bytes.len()),
+            message: format!("not a C3D, BVH, TRC, ASF or AMC file ({} bytes)", bytes.len()),
         }),
     }
 }
@@ -57,13 +61,36 @@ pub fn detect(path: &Path, bytes: &[u8]) -> Option<Format> {
     if trc::sniff(bytes) {
         return Some(Format::Trc);
     }
+    if acclaim::sniff(bytes).is_some() {
+        return Some(Format::Acclaim);
+    }
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
     match ext.as_deref() {
         Some("bvh") => Some(Format::Bvh),
         Some("c3d") => Some(Format::C3d),
         Some("trc") => Some(Format::Trc),
+        Some("asf" | "amc") => Some(Format::Acclaim),
         _ => None,
     }
+}
+
+/// An ASF (the skeleton alone, its rest pose) or an AMC with its ASF (`options.asf`, else the one beside it).
+fn read_acclaim(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Take> {
+    let amc = match acclaim::sniff(bytes) {
+        Some(kind) => kind == acclaim::Kind::Amc,
+        None => path.extension().is_some_and(|e| e.eq_ignore_ascii_case("amc")),
+    };
+    if !amc {
+        return acclaim::read_asf(path, bytes);
+    }
+    let Some(asf) = options.asf.clone().or_else(|| acclaim::asf_beside(path)) else {
+        return Err(Error::Unsupported {
+            file: path.to_path_buf(),
+            message: "an AMC needs its ASF skeleton: none found beside it (same subject prefix, e.g. 01_02.amc -> 01.asf); give one with --asf PATH".into(),
+        });
+    };
+    let asf_bytes = std::fs::read(&asf).map_err(|e| Error::io(&asf, e))?;
+    acclaim::read_amc(&asf, &asf_bytes, path, bytes)
 }
 
 /// The format of a file on disk from its first 512 bytes (content first, then extension), without

@@ -854,6 +854,7 @@ fn format_name(format: Format) -> &'static str {
         Format::Bvh => "bvh",
         Format::C3d => "c3d",
         Format::Trc => "trc",
+        Format::Acclaim => "acclaim",
     }
 }
 
