@@ -31,6 +31,9 @@ const GLTF_TOLERANCE: f64 = 1e-5;
 const BVH_ROTATION_TOLERANCE: f64 = 3e-11;
 /// BVH translations print to 10 significant digits, in source units.
 const BVH_TRANSLATION_TOLERANCE: f64 = 1e-9;
+/// A skeleton from another format written to BVH: 10 significant digits, three angles per joint.
+const OTHER_BVH_ROTATION_TOLERANCE: f64 = 3e-9;
+const OTHER_BVH_TRANSLATION_TOLERANCE: f64 = 1e-6;
 /// C3D float storage: metres (f32) → source unit (f32) → metres (f32) may round once each way.
 const C3D_FLOAT_ULPS: f64 = 1.0;
 
@@ -196,12 +199,20 @@ fn check_bvh(a: &Take, fig: &mut Figures) {
     let (Some(sa), Some(sb)) = (&a.skeleton, &b.skeleton) else {
         return fig.problems.push("BVH read back without a skeleton".into());
     };
-    if (b.frames, b.frame_rate) != (a.frames, a.frame_rate) {
+    // A skeleton from another format (a C3D ROTATION group) has no channel layout of its own, and its rate
+    // comes back through the printed frame time (10 significant digits).
+    let from_bvh = a.source.format == mocapseg::take::Format::Bvh;
+    let rate_ok = if from_bvh {
+        b.frame_rate == a.frame_rate
+    } else {
+        (b.frame_rate / a.frame_rate - 1.0).abs() < 1e-9
+    };
+    if b.frames != a.frames || !rate_ok {
         fig.problems.push(format!("BVH back: {} frames at {} Hz", b.frames, b.frame_rate));
     }
     let same = |x: &mocapseg::take::Joint, y: &mocapseg::take::Joint| {
-        (&x.name, x.parent, &x.channels, x.end_sites.len())
-            == (&y.name, y.parent, &y.channels, y.end_sites.len())
+        (&x.name, x.parent, x.end_sites.len()) == (&y.name, y.parent, y.end_sites.len())
+            && (!from_bvh || x.channels == y.channels)
     };
     if sa.joints.len() != sb.joints.len() || !sa.joints.iter().zip(&sb.joints).all(|(x, y)| same(x, y)) {
         return fig.problems.push("BVH back: joints, parents, channels or end sites differ".into());
@@ -213,6 +224,17 @@ fn check_bvh(a: &Take, fig: &mut Figures) {
         .zip(&sb.translations)
         .map(|(x, y)| (x - y).amax() / a.source.metres_per_unit)
         .fold(0.0, f64::max);
+    if !from_bvh {
+        // The writer prints 10 significant digits: an angle near 180° to 5e-8°, a translation of a few
+        // thousand units to 5e-7. (From a BVH source the numbers come back as printed, checked below.)
+        if rot > OTHER_BVH_ROTATION_TOLERANCE || pos > OTHER_BVH_TRANSLATION_TOLERANCE {
+            fig.problems.push(format!(
+                "BVH back from {:?}: rotation {rot:e} rad, translation {pos:e} units",
+                a.source.format
+            ));
+        }
+        return;
+    }
     fig.bvh_rotation = Some(rot);
     fig.bvh_translation = Some(pos);
 }

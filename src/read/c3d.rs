@@ -29,8 +29,9 @@
 //! the disagreement. A file that cannot be read is an error naming the byte offset and what was expected;
 //! counts are checked against the file length before anything is allocated.
 //!
-//! What it does not do: no segmentation, no writing (see `crate::write::c3d`); rotation data
-//! (`ROTATION` group) is kept only as parameters.
+//! Rotation data (the `ROTATION` group of Theia3D and Visual3D) becomes the Take's skeleton
+//! ([`crate::read::c3d_rotation`]). What it does not do: no segmentation, no writing (see
+//! `crate::write::c3d`).
 
 use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
@@ -88,7 +89,7 @@ impl Processor {
     }
 
     #[inline]
-    fn f32(self, b: [u8; 4]) -> f32 {
+    pub(crate) fn f32(self, b: [u8; 4]) -> f32 {
         match self {
             Processor::Intel => f32::from_le_bytes(b),
             Processor::Mips => f32::from_be_bytes(b),
@@ -1136,7 +1137,18 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Take> {
     {
         samples.decode(l, data);
     }
-    Ok(finish(path, head, samples))
+    let rotations = crate::read::c3d_rotation::locate(&head.groups, l, bytes.len());
+    let processor = l.processor;
+    let mut take = finish(path, head, samples);
+    match rotations {
+        Ok(Some(r)) => {
+            let data = bytes.get(r.offset..r.offset + r.bytes).unwrap_or(&[]);
+            crate::read::c3d_rotation::attach(&mut take, &r, data, |b| processor.f32(b));
+        }
+        Ok(None) => {}
+        Err(w) => take.warnings.push(w),
+    }
+    Ok(take)
 }
 
 /// Reads a C3D file from disk, streaming the data section so peak memory stays near the Take's size
@@ -1177,7 +1189,19 @@ pub fn open(path: &Path) -> Result<Take> {
             left -= k;
         }
     }
-    Ok(finish(path, head, samples))
+    let rotations = crate::read::c3d_rotation::locate(&head.groups, &l, file_len);
+    let mut take = finish(path, head, samples);
+    match rotations {
+        Ok(Some(r)) => {
+            let mut data = vec![0u8; r.bytes];
+            file.seek(SeekFrom::Start(r.offset as u64)).map_err(io)?;
+            file.read_exact(&mut data).map_err(io)?;
+            crate::read::c3d_rotation::attach(&mut take, &r, &data, |b| l.processor.f32(b));
+        }
+        Ok(None) => {}
+        Err(w) => take.warnings.push(w),
+    }
+    Ok(take)
 }
 
 /// Whether bytes look like a C3D file (the key 0x50 in byte 1).

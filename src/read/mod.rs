@@ -11,6 +11,7 @@ use crate::{Error, Result, Take};
 pub mod acclaim;
 pub mod bvh;
 pub mod c3d;
+pub mod c3d_rotation;
 pub mod trc;
 
 /// Options a reader needs from the user.

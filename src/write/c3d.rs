@@ -69,7 +69,8 @@ fn point_data(take: &Take) -> Result<PointData<'_>> {
             masks: Cow::Borrowed(&m.camera_masks),
         });
     }
-    let Some(s) = &take.skeleton else {
+    // A C3D source's skeleton is its ROTATION data, which the parameters carry: no points are made of it.
+    let Some(s) = take.skeleton.as_ref().filter(|_| take.source.format != Format::C3d) else {
         return Ok(PointData {
             labels: Vec::new(),
             descriptions: Vec::new(),
