@@ -12,6 +12,9 @@ about real captures. Prints tables and one summary line with three figures:
    fraction of cycles whose per-body primitive symbol string equals the previous cycle's, against the same
    figure with the symbols shuffled among that body's segments.
 
+4. and 5. (scripts/measure_activities.py): whole-body activity boundaries against the Fox et al. labels of
+   two CMU exercise takes, beside ruptures Pelt / KernelCPD / evenly spaced cuts, and against known cuts.
+
 Rules fixed before looking at the results (the same for every file):
 - Foot bodies: per side, the heel and toe markers (HEE, TOE, .TO, FT1-3 after the subject prefix); the
   ankle marker (ANK) joins only if fewer than two of those exist. One parentless body per foot (it rotates
@@ -452,10 +455,14 @@ def main():
         g, ge, gr = gait_events(tmp)
         p, r, f, same, total = known_cuts(tmp, extra)
         rs, rr, rc = repetition(extra)
+        import measure_activities  # parts 4 and 5: activities against people and known cuts
+
+        act_fig, act_cuts = measure_activities.run(tmp, extra)
     print()
     print(f"summary: gait events hit {g:.2f} (even {ge:.2f}, random {gr:.2f}); known cuts whole-body "
           f"P {p:.2f} R {r:.2f} F {f:.2f}, repeats same ids {same}/{total}; "
           f"repeated cycles {rs:.2f} (shuffled {rr:.2f}, cyclic {rc:.2f})")
+    print("summary: " + measure_activities.summary(act_fig, act_cuts))
     return 0
 
 

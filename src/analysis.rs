@@ -12,6 +12,7 @@ use crate::bodies::{self, BodyTrajectories, MarkerSet, RigidBody};
 use crate::segment::cost::{Constraints, Cost};
 use crate::segment::signal::{L2, Poly, Signal};
 use crate::segment::{self, Model, Request, Segmentation, Solver};
+use crate::understand::activities;
 use crate::understand::episodes::{self as ve, VotingExperts};
 use crate::understand::primitives::{self, Labeller, NewtonLabeller, Quantizer};
 use crate::{Error, Result, Take};
@@ -470,13 +471,10 @@ fn annotate(
         };
         out.settings.window = window_used.or(Some(voting.window));
         out.settings.threshold = threshold_used.map(|t| t as f64);
-        out.whole_body = Some(SequenceAnnotation {
-            intervals,
-            symbols: wb.symbols,
-            labels,
-            episodes,
-            activities: Vec::new(),
-        });
+        let activities =
+            activities::activities(&out.bodies, &episodes, frames, frame_rate, &Default::default());
+        out.whole_body =
+            Some(SequenceAnnotation { intervals, symbols: wb.symbols, labels, episodes, activities });
     }
     Ok(out)
 }

@@ -156,18 +156,27 @@ pub struct SequenceAnnotation {
     pub activities: Vec<ActivityAnnotation>,
 }
 
-/// An activity: frames `[start, end)`, 0-based, half-open like segments.
+/// An activity: frames `[start, end)`, 0-based, half-open like segments; a maximal stretch where the same
+/// movements recur, found by `understand::activities` from the bodies' segments and primitives. The
+/// activities of a take are contiguous and cover it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ActivityAnnotation {
-    /// Shared by every recurrence of the same activity in the take.
+    /// Shared by every recurrence of the same activity in the take; numbered from 0 in order of first
+    /// appearance.
     pub id: u32,
+    /// First frame (0-based, inclusive).
     pub start: usize,
+    /// One past the last frame (exclusive).
     pub end: usize,
+    /// `start / frame_rate`, seconds.
     pub start_time: f64,
+    /// `end / frame_rate`, seconds.
     pub end_time: f64,
-    /// A readable name, at most 64 characters.
+    /// A readable name, at most 64 characters: the bodies that turn fastest ("Knee L+R" for a left/right
+    /// pair) and the number of repeats ("×12") when the movement is periodic, or "still".
+    #[schemars(length(max = 64))]
     pub label: String,
-    /// The ids of the whole-body episodes inside it.
+    /// The ids of the whole-body episodes that overlap it.
     #[serde(default)]
     pub episodes: Vec<u32>,
 }

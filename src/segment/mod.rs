@@ -49,7 +49,10 @@ pub struct Segment {
     pub params: Vec<f64>,
 }
 
-/// The optimal segmentation of one body (or signal).
+/// The optimal segmentation of one body (or signal). What the analysis finds above it (primitives,
+/// episodes, and the whole-body activities: stretches `[start, end)` where behaviour stays the same, with
+/// an id shared by recurrences and a label of at most 64 characters) is in the annotation document,
+/// `schemas/annotation.schema.json` (`whole_body.activities`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Segmentation {
     pub body: String,

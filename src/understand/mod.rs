@@ -4,12 +4,16 @@
 //!   dimension, or a k-means codebook), a readable label per symbol, and the whole-body sequence.
 //! - [`episodes`](mod@episodes): Voting Experts (Cohen & Adams, IDA 2001) and its bidirectional / bootstrapped variants,
 //!   cutting a symbol sequence into recurring episodes.
+//! - [`activities`]: the level above episodes: stretches of the take where the same movements recur,
+//!   cut where behaviour changes (an exact penalised partition of per-window segment statistics), with
+//!   recurring activities sharing an id.
 //! - [`text`]: the same code on text, where the spaces are the truth: how its accuracy is measured
 //!   (boundary precision, recall, F).
 //!
 //! What it leaves to others: the segmentation that produces the parameter vectors (`segment`), file
 //! formats (`read`, `write`), and the command line.
 
+pub mod activities;
 pub mod episodes;
 pub mod primitives;
 pub mod text;
