@@ -11,7 +11,10 @@ A. Behaviour changes: on the two CMU exercise takes that Fox et al. (AOAS 2014) 
    - ruptures Pelt(model="rbf") with its default min_size and jump, penalty ln(n);
    - ruptures KernelCPD(kernel="rbf") told the true number of boundaries;
    - evenly spaced cuts, as many as the true boundaries.
-   mocapseg's activity parameters were chosen on cmu_14_14 only; cmu_14_20 is held out.
+   mocapseg's activity parameters: the partition penalty was chosen on cmu_14_14 ("tuned on"); cmu_14_20
+   ("checked") was not used to choose, but its figures were seen while choosing how the penalty is split
+   between the partition and the clustering (which was chosen on the known-cut takes of part 5), so it is
+   not a clean hold-out. The "both" rows pool the matches of the two takes (as the issue's 0.83 for Pelt).
 B. Known cuts: real clips of different actions on one skeleton concatenated A B A B (the takes of
    measure_understanding.py's part 2, plus two CMU subject-14 clips: 14_14's jumping jacks and 14_20's
    up-and-down): activity boundaries within +-0.25 s of the true cuts, and whether the repeats of a clip are
@@ -34,7 +37,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import measure_understanding as mu  # noqa: E402
 
 LABELS = os.path.join(mu.DATA, "labels", "mocap6_cmu")
-FOX = [("cmu_14_14_exercise.bvh", "14_14", "tuned on"), ("cmu_14_20_exercise.bvh", "14_20", "held out")]
+FOX = [("cmu_14_14_exercise.bvh", "14_14", "tuned on"), ("cmu_14_20_exercise.bvh", "14_20", "checked")]
 WINDOW = 12  # frames per label window (120 Hz -> 10 fps)
 TOLS = (1.0, 0.5)
 CUT_TOL = 0.25
@@ -85,6 +88,7 @@ def behaviour(extra):
     print(f"{'take':14} {'':9} {'true':>4} {'method':10} {'found':>5}  " + "  ".join(
         f"{'P':>4} {'R':>4} {'F':>4} @{t:g}s" for t in TOLS))
     figures = {}
+    pooled = {}  # (method, tol) -> [matched, predicted, true]
     for name, trial, role in FOX:
         path = os.path.join(mu.DATA, "bvh", name)
         truth = true_boundaries(trial)
@@ -98,10 +102,25 @@ def behaviour(extra):
             for t in TOLS:
                 p, r, f = mu.prf(pred, truth, t * rate)
                 figures[(trial, m, t)] = f
+                acc = pooled.setdefault((m, t), [0, 0, 0])
+                acc[0] += mu.match(pred, truth, t * rate)
+                acc[1] += len(pred)
+                acc[2] += len(truth)
                 cells.append(f"{p:4.2f} {r:4.2f} {f:4.2f}      ")
             print(f"{trial:14} {role:9} {len(truth):4} {m:10} {len(pred):5}  " + "  ".join(cells))
         print(f"{'':14} truth (s): {' '.join(f'{b / rate:.1f}' for b in truth)}")
         print(f"{'':14} ours  (s): " + "; ".join(f"{a['id']}@{a['start_time']:.1f} {a['label']}" for a in acts))
+    methods = sorted({m for m, _ in pooled}, key=lambda m: ["mocapseg", "Pelt", "KernelCPD", "even"].index(m))
+    for m in methods:
+        cells = []
+        for t in TOLS:
+            k, npred, ntrue = pooled[(m, t)]
+            p = k / npred if npred else 0.0
+            r = k / ntrue if ntrue else 0.0
+            f = 2 * p * r / (p + r) if p + r else 0.0
+            figures[("both", m, t)] = f
+            cells.append(f"{p:4.2f} {r:4.2f} {f:4.2f}      ")
+        print(f"{'both':14} {'pooled':9} {pooled[(m, TOLS[0])][2]:4} {m:10} {pooled[(m, TOLS[0])][1]:5}  " + "  ".join(cells))
     return figures
 
 
@@ -150,7 +169,7 @@ def run(tmp, extra):
 
 def summary(fig, cuts):
     parts = []
-    for _, trial, _ in FOX:
+    for trial in [t for _, t, _ in FOX] + ["both"]:
         parts.append(f"{trial} F@1s {fig[(trial, 'mocapseg', 1.0)]:.2f} (Pelt {fig[(trial, 'Pelt', 1.0)]:.2f}, "
                      f"KernelCPD {fig[(trial, 'KernelCPD', 1.0)]:.2f}, even {fig[(trial, 'even', 1.0)]:.2f}) "
                      f"F@0.5s {fig[(trial, 'mocapseg', 0.5)]:.2f}")

@@ -35,8 +35,12 @@
 //!    peak above 0.3 at a lag of at least 0.25 s), the number of repeats, e.g. `"Knee L+R, Hip L+R ×12"`;
 //!    `"still"` when no body turns faster than [`STILL_RAD_PER_S`] on average.
 //!
-//! Parameters were chosen on one annotated take (CMU 14_14, Fox et al. labels) and are the same for every
-//! take; `scripts/measure_understanding.py` scores them on both annotated takes and on known cuts.
+//! The parameters are the same for every take. The penalty (β = 10 per feature for a partition alone) was
+//! chosen on one annotated take, CMU 14_14 (Fox et al. labels); splitting it into a partition that over-cuts
+//! (β = 5) and a clustering at β_c = 10 that fuses the pieces again, with stretches of at least 0.5 s, was
+//! chosen on the known-cut takes (short clips of 1–2 s, which β = 10 alone never cuts) and kept because it
+//! gives the same cuts on 14_14. `scripts/measure_activities.py` scores both annotated takes and the
+//! known cuts.
 //!
 //! What it leaves to others: the segments, primitives and episodes it reads (`segment`, `primitives`,
 //! `episodes`), and where the activities are written (the annotation, the writers).
@@ -199,37 +203,47 @@ fn partition(f: &Features, min_windows: usize, pen: f64) -> Vec<(usize, usize)> 
 }
 
 /// Cluster ids (in order of first appearance) for stretches with feature sums `sums` and sizes `sizes`,
-/// by Ward's criterion: merge the cheapest pair while its cost is below `pen`.
+/// by Ward's criterion: merge the cheapest pair while its cost `n₁n₂/(n₁+n₂)·‖μ₁−μ₂‖²` is below `pen`.
+/// The costs are kept in a matrix updated by the Lance–Williams formula for Ward's method, so `s`
+/// stretches take O(s²·d + s³) time.
 pub fn ward_ids(sums: &[Vec<f64>], sizes: &[usize], pen: f64) -> Vec<u32> {
     let s = sums.len();
-    let mut group: Vec<usize> = (0..s).collect();
-    let mut sum: Vec<Vec<f64>> = sums.to_vec();
     let mut size: Vec<f64> = sizes.iter().map(|&n| n as f64).collect();
     let mut alive: Vec<bool> = sizes.iter().map(|&n| n > 0).collect();
+    let mut cost = vec![f64::INFINITY; s * s];
+    for i in 0..s {
+        for j in i + 1..s {
+            if alive[i] && alive[j] {
+                let (ni, nj) = (size[i], size[j]);
+                let d2: f64 = sums[i].iter().zip(&sums[j]).map(|(a, b)| (a / ni - b / nj).powi(2)).sum();
+                cost[i * s + j] = ni * nj / (ni + nj) * d2;
+                cost[j * s + i] = cost[i * s + j];
+            }
+        }
+    }
+    let mut group: Vec<usize> = (0..s).collect();
     loop {
         let mut best: Option<(f64, usize, usize)> = None;
-        for i in 0..s {
-            for j in i + 1..s {
-                if !(alive[i] && alive[j]) {
-                    continue;
-                }
-                let (ni, nj) = (size[i], size[j]);
-                let d2: f64 = sum[i].iter().zip(&sum[j]).map(|(a, b)| (a / ni - b / nj).powi(2)).sum();
-                let c = ni * nj / (ni + nj) * d2;
+        for i in (0..s).filter(|&i| alive[i]) {
+            for j in (i + 1..s).filter(|&j| alive[j]) {
+                let c = cost[i * s + j];
                 if best.is_none_or(|(bc, _, _)| c < bc) {
                     best = Some((c, i, j));
                 }
             }
         }
-        let Some((c, i, j)) = best else { break };
-        if c >= pen {
+        let Some((cij, i, j)) = best else { break };
+        if cij >= pen || !cij.is_finite() {
             break;
         }
-        let sj = std::mem::take(&mut sum[j]);
-        for (a, b) in sum[i].iter_mut().zip(sj) {
-            *a += b;
+        let (ni, nj) = (size[i], size[j]);
+        for k in (0..s).filter(|&k| alive[k] && k != i && k != j) {
+            let nk = size[k];
+            let c = ((nk + ni) * cost[k * s + i] + (nk + nj) * cost[k * s + j] - nk * cij) / (nk + ni + nj);
+            cost[k * s + i] = c;
+            cost[i * s + k] = c;
         }
-        size[i] += size[j];
+        size[i] += nj;
         alive[j] = false;
         for g in &mut group {
             if *g == j {
@@ -573,6 +587,14 @@ mod tests {
         assert_eq!(ward_ids(&sums, &sizes, 0.01), vec![0, 1, 2, 3]);
         // a huge one merges everything
         assert_eq!(ward_ids(&sums, &sizes, 1e9), vec![0, 0, 0, 0]);
+        // the Lance–Williams update gives the cost of the merged group: {0, 2} (mean 0.05, 10 windows)
+        // against {1} (mean 10, 5 windows) costs 10·5/15·9.95² = 330.0; {0, 2} against {1, 3} would be
+        // 10·10/20·10.0² = 500
+        let three = vec![vec![0.0], vec![10.0 * 5.0], vec![0.1 * 5.0]];
+        assert_eq!(ward_ids(&three, &[5, 5, 5], 329.9), vec![0, 1, 0]);
+        assert_eq!(ward_ids(&three, &[5, 5, 5], 330.1), vec![0, 0, 0]);
+        assert_eq!(ward_ids(&sums, &sizes, 499.9), vec![0, 1, 0, 1]);
+        assert_eq!(ward_ids(&sums, &sizes, 500.1), vec![0, 0, 0, 0]);
     }
 
     #[test]
