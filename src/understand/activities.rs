@@ -30,9 +30,10 @@
 //!    order of first appearance; adjacent stretches that end up with the same id are one activity, so
 //!    the cuts left are the ones between different behaviours.
 //! 3. Each activity lists the whole-body episodes that overlap it, and gets a label of at most 64
-//!    characters: the (at most three) bodies that turn fastest (mean angular speed at least half the
-//!    largest; a left/right pair named once) and, when the leading body's speed repeats (autocorrelation
-//!    peak above 0.3 at a lag of at least 0.25 s), the number of repeats, e.g. `"Knee L+R, Hip L+R ×12"`;
+//!    characters: the (at most three) bodies that turn fastest over every occurrence of its id (mean
+//!    angular speed at least half the largest; a left/right pair named once), so that recurrences share
+//!    a name, and, when the leading body's speed repeats within this occurrence (autocorrelation peak
+//!    above 0.3 at a lag of at least 0.25 s), the number of repeats, e.g. `"Knee L+R, Hip L+R ×12"`;
 //!    `"still"` when no body turns faster than [`STILL_RAD_PER_S`] on average.
 //!
 //! The parameters are the same for every take. The penalty (β = 10 per feature for a partition alone) was
@@ -317,13 +318,20 @@ fn side(name: &str) -> Option<(String, char)> {
 
 /// A label of at most [`MAX_LABEL`] characters for frames `[a, b)`: the (at most three) bodies that turn
 /// fastest, a left/right pair named once ("Knee L+R"), and the repeats of the leading body's speed.
-fn label(speeds: &[(String, Vec<f64>)], a: usize, b: usize, rate: f64) -> String {
+fn label(speeds: &[(String, Vec<f64>)], same_id: &[(usize, usize)], a: usize, b: usize, rate: f64) -> String {
+    // which bodies: over every occurrence of the id (so that recurrences share a name); the repeats: over
+    // this occurrence
     let means: Vec<(f64, &str, &[f64])> = speeds
         .iter()
         .map(|(name, s)| {
-            let part = &s[a.min(s.len())..b.min(s.len())];
-            let m = if part.is_empty() { 0.0 } else { part.iter().sum::<f64>() / part.len() as f64 };
-            (m, name.as_str(), part)
+            let (mut sum, mut n) = (0.0, 0usize);
+            for &(x, y) in same_id {
+                let part = &s[x.min(s.len())..y.min(s.len())];
+                sum += part.iter().sum::<f64>();
+                n += part.len();
+            }
+            let m = if n == 0 { 0.0 } else { sum / n as f64 };
+            (m, name.as_str(), &s[a.min(s.len())..b.min(s.len())])
         })
         .collect();
     let top = means.iter().map(|m| m.0).fold(0.0, f64::max);
@@ -400,15 +408,18 @@ pub fn activities(
         }
     }
     let seconds = |x: usize| if frame_rate > 0.0 { x as f64 / frame_rate } else { 0.0 };
+    let occurrences = |id: u32| -> Vec<(usize, usize)> {
+        merged.iter().filter(|m| m.0 == id).map(|m| (m.1, m.2)).collect()
+    };
     merged
-        .into_iter()
-        .map(|(id, start, end)| ActivityAnnotation {
+        .iter()
+        .map(|&(id, start, end)| ActivityAnnotation {
             id,
             start,
             end,
             start_time: seconds(start),
             end_time: seconds(end),
-            label: label(&f.speeds, start, end, rate),
+            label: label(&f.speeds, &occurrences(id), start, end, rate),
             episodes: {
                 let mut ids: Vec<u32> = Vec::new();
                 for e in episodes.iter().filter(|e| e.start < end && e.end > start) {
@@ -522,8 +533,11 @@ mod tests {
             assert!(a.label.chars().count() <= MAX_LABEL);
             assert!((a.start_time - a.start as f64 / 120.0).abs() < 1e-12);
         }
-        // the fast swings are named after both knees, and counted
+        // the fast swings are named after both knees, and counted; a recurrence has the same name
         assert!(acts[0].label.starts_with("Knee L+R ×"), "{}", acts[0].label);
+        let name = |l: &str| l.split(" ×").next().unwrap_or_default().to_string();
+        assert_eq!(name(&acts[0].label), name(&acts[2].label));
+        assert_eq!(name(&acts[1].label), name(&acts[3].label));
     }
 
     #[test]
