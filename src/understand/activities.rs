@@ -8,8 +8,8 @@
 //! more than one segment, every frame inherits from the segment that holds it:
 //! - the **primitive symbol** (one-hot): which kind of movement the body is making;
 //! - the **segment rate** (frame rate / segment length, 1/s): how often the body changes movement;
-//! - the **angular speed** `|ω + τ·t|` (rad/s, the newton model's velocity at that frame, when the body's
-//!   model has `omega` and `tau`);
+//! - the **speed**: the newton angular speed `|ω + τ·t|` (rad/s) at that frame, or for a translation body
+//!   (the root's or a centroid's piecewise-constant acceleration) its linear speed `|v + α·t|` (m/s);
 //! - the **axis** as its outer product `a·aᵀ` (six numbers, so that `a` and `−a` are the same axis),
 //!   weighted by `s/(1+s)` for angular speed `s`, so that the axis of a body at rest counts for little.
 //!
@@ -86,16 +86,30 @@ struct Features {
     /// `[window * dims + dim]`, z-scored.
     data: Vec<f64>,
     dims: usize,
-    /// Per moving body: its name and angular speed per frame (rad/s), when its model has one.
+    /// Per moving body with a rotation model: its name and angular speed per frame (rad/s).
     speeds: Vec<(String, Vec<f64>)>,
 }
 
-/// The newton angular speed `|ω + τ·t|` at frame `t` of a segment, rad/s; `None` for other models.
-fn segment_speed(params: &std::collections::BTreeMap<String, f64>, t: usize, rate: f64) -> Option<f64> {
-    let w = *params.get("omega")?;
-    let tau = params.get("tau").copied().unwrap_or(0.0);
-    let s = (w + tau * t as f64).abs() * rate;
-    s.is_finite().then_some(s)
+/// The speed of a segment's model at frame `t` of it, and whether it is a rotation: the newton angular
+/// speed `|ω + τ·t|` (rad/s), or the translation model's linear speed `|v + α·t|` (m/s); `None` for models
+/// with neither.
+fn segment_speed(
+    params: &std::collections::BTreeMap<String, f64>,
+    t: usize,
+    rate: f64,
+) -> Option<(f64, bool)> {
+    let t = t as f64;
+    let s = if let Some(&w) = params.get("omega") {
+        ((w + params.get("tau").copied().unwrap_or(0.0) * t).abs() * rate, true)
+    } else {
+        let mut sq = 0.0;
+        for (v, a) in [("vx", "ax"), ("vy", "ay"), ("vz", "az")] {
+            let x = params.get(v)? + params.get(a).copied().unwrap_or(0.0) * t;
+            sq += x * x;
+        }
+        (sq.sqrt() * rate, false)
+    };
+    s.0.is_finite().then_some(s)
 }
 
 fn features(
@@ -119,7 +133,7 @@ fn features(
         let width = symbols + 1 + 1 + 6;
         columns.extend((0..width).map(|_| vec![0.0; windows]));
         let mut speed = vec![0.0; frames];
-        let mut has_speed = false;
+        let mut rotates = false;
         for g in &body.segments {
             let (a, e) = (g.start.min(frames), g.end.min(frames));
             if a >= e {
@@ -145,9 +159,8 @@ fn features(
                     columns[base + s as usize][w] += 1.0;
                 }
                 columns[base + symbols][w] += seg_rate;
-                let s = segment_speed(&g.params, f - a, rate);
-                if let Some(s) = s {
-                    has_speed = true;
+                if let Some((s, rotation)) = segment_speed(&g.params, f - a, rate) {
+                    rotates |= rotation;
                     *out = s;
                     columns[base + symbols + 1][w] += s;
                     let weight = s / (1.0 + s);
@@ -157,7 +170,8 @@ fn features(
                 }
             }
         }
-        if has_speed {
+        // the label ranks bodies by how fast they turn; a translation body's speed (m/s) is a feature only
+        if rotates {
             speeds.push((body.name.clone(), speed));
         }
     }
