@@ -219,6 +219,36 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
     Ok((annotation, timings))
 }
 
+/// The error–K curve of every body an annotation of this take has (by name), up to the K that `kmax`
+/// gives for the body's annotation ([`segment::error_curve`]). One K-link pass per body, bodies in parallel, in the annotation's order.
+/// For the report page, which shows how the error falls with K and where the chosen K sits.
+pub fn error_curves(
+    take: &Take,
+    options: &Options,
+    annotation: &Annotation,
+    kmax: impl Fn(&BodyAnnotation) -> usize + Sync,
+) -> Result<Vec<segment::ErrorCurve>> {
+    use rayon::prelude::*;
+    let model = match options.model {
+        ModelChoice::Linear => Model::Linear,
+        ModelChoice::NewtonDirect => Model::NewtonDirect,
+        _ => Model::Newton,
+    };
+    let request = request(options, take.frames);
+    let bodies = take_bodies(take, &options.bodies);
+    annotation
+        .bodies
+        .par_iter()
+        .filter_map(|a| bodies.iter().find(|(b, _)| b.name == a.name).map(|bt| (a, bt)))
+        .map(|(a, (b, t))| {
+            let kmax = kmax(a).min(take.frames / request.constraints.min().max(1)).max(1);
+            segment::error_curve(b, t, model, kmax, request.constraints).map_err(|e| {
+                Error::Invalid(format!("{}: body {}: error curve: {e}", take.source.file_name, b.name))
+            })
+        })
+        .collect()
+}
+
 /// Analyses a plain multichannel signal (CSV/NPY) as one body named "signal", with `l2` or `poly`.
 pub fn analyse_signal(
     signal: &Signal,

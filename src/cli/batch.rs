@@ -94,6 +94,14 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
             .collect()
     });
     bar.finish_and_clear();
+    // --report: one page per input and an index, after the conversions (src/cli/report.rs).
+    let report_failed = if args.report {
+        let items: Vec<(PathBuf, PathBuf)> =
+            files.iter().zip(&outputs).map(|((_, input), out)| (input.clone(), out.clone())).collect();
+        pool.install(|| super::report::batch_reports(&args.analysis, &args.read, &args.output, &items))?
+    } else {
+        0
+    };
     let failed = reports.iter().filter(|r| !r.ok).count();
     if args.json {
         super::emit(&serde_json::to_string_pretty(&reports)?)?;
@@ -104,7 +112,7 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         failed,
         reports.len()
     );
-    Ok(if failed == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if failed == 0 && report_failed == 0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
 fn convert_one(

@@ -4,6 +4,7 @@ mod batch;
 mod convert;
 mod episodes;
 mod inspect;
+mod report;
 mod segment;
 
 use std::path::PathBuf;
@@ -51,6 +52,31 @@ pub enum Command {
     ///
     /// Example: mocapseg episodes --text ../shared/data/text/br87.txt --score
     Episodes(EpisodesArgs),
+    /// Write one self-contained HTML page (no network needed) that plays the take with its segments,
+    /// episodes and activities: a 3-D view, a timeline, error plots and gaps. Episodes are found unless
+    /// --no-episodes; the other options are those of `segment`.
+    ///
+    /// Example: mocapseg report samples/xia_angry_13_000.bvh -o report.html --svg timeline.svg
+    Report(ReportArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// A .c3d or .bvh file.
+    pub input: PathBuf,
+    /// The HTML page to write.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also write a static SVG timeline (bodies × segments, episodes, activities, events).
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// Segment only (no primitives and episodes; boxes are then grey).
+    #[arg(long)]
+    pub no_episodes: bool,
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+    #[command(flatten)]
+    pub read: InputArgs,
 }
 
 #[derive(Debug, Args)]
@@ -260,6 +286,10 @@ pub struct BatchArgs {
     /// Print a JSON report of every file (status, message, seconds) on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Also write an HTML report page beside each output (`.html`, with episodes as `mocapseg report`
+    /// makes them) and an `index.html` in the output folder listing and linking them.
+    #[arg(long)]
+    pub report: bool,
     #[command(flatten)]
     pub analysis: AnalysisArgs,
     #[command(flatten)]
@@ -275,6 +305,7 @@ pub fn run() -> ExitCode {
         Command::Segment(a) => segment::run(&a),
         Command::Batch(a) => batch::run(&a),
         Command::Episodes(a) => episodes::run(&a),
+        Command::Report(a) => report::run(&a),
     };
     match result {
         Ok(code) => code,

@@ -167,6 +167,93 @@ pub fn segment_body(
     }
 }
 
+/// The error–K curve of one body: OPT(K), the least total error with exactly K segments, for K = 1..=kmax,
+/// from one unpruned K-link pass ([`solve::k_link_table`]: the pruned pass of [`solve::segments_k`] is
+/// exact only below OPT(kmax)'s bound, which leaves the small K unknown). On a long take the key frames
+/// are restricted to every `stride`-th frame (the errors still cover every frame), so that the pass
+/// stays cheap: each entry is then the least error over those segmentations, an upper bound on the exact
+/// OPT(K) that meets it at `stride` 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ErrorCurve {
+    pub body: String,
+    /// OPT(K) for K = 1..=kmax (index K-1), metres² (sum of squared errors); infinite where no K-segmentation
+    /// meets the length constraints.
+    pub opt: Vec<f64>,
+    /// Key frames on every `stride`-th frame (and the last); 1: every frame, the exact OPT(K).
+    pub stride: usize,
+}
+
+/// Candidate key frames of an error–K curve: at most this many per body (the stride is the take's
+/// frames over this, rounded up).
+pub const CURVE_BOUNDARIES: usize = 256;
+
+/// A cost whose boundary `i` is frame `min(i·stride, n)`: the same errors over the same frames, with the
+/// key frames restricted to a grid.
+struct Strided<C> {
+    inner: C,
+    stride: usize,
+}
+
+impl<C: Cost> Strided<C> {
+    #[inline]
+    fn frame(&self, i: usize) -> usize {
+        (i * self.stride).min(self.inner.len())
+    }
+}
+
+impl<C: Cost> Cost for Strided<C> {
+    fn len(&self) -> usize {
+        self.inner.len().div_ceil(self.stride)
+    }
+    fn error(&self, a: usize, b: usize) -> f64 {
+        self.inner.error(self.frame(a), self.frame(b))
+    }
+    fn error_linf(&self, a: usize, b: usize) -> f64 {
+        self.inner.error_linf(self.frame(a), self.frame(b))
+    }
+    fn is_zero(&self) -> bool {
+        self.inner.is_zero()
+    }
+    fn params(&self, a: usize, b: usize) -> Vec<f64> {
+        self.inner.params(self.frame(a), self.frame(b))
+    }
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+}
+
+/// The error–K curve of one body up to `kmax` (see [`ErrorCurve`]): the model is prepared once, and one
+/// K-link pass over at most [`CURVE_BOUNDARIES`] candidate key frames fills every OPT(K).
+pub fn error_curve(
+    body: &RigidBody,
+    traj: &BodyTrajectories,
+    model: Model,
+    kmax: usize,
+    constraints: Constraints,
+) -> Result<ErrorCurve> {
+    fn run<C: Cost>(inner: C, name: &str, kmax: usize, cons: Constraints) -> Result<ErrorCurve> {
+        let stride = inner.len().div_ceil(CURVE_BOUNDARIES).max(1);
+        let cost = Strided { inner, stride };
+        let cons = Constraints::new(
+            constraints_frames(cons.min(), stride, true),
+            cons.max_len.map(|m| constraints_frames(m, stride, false).max(1)),
+        );
+        let kmax = kmax.clamp(1, cost.len().max(1));
+        let table = solve::k_link_table(&cost, kmax, cons)?;
+        Ok(ErrorCurve { body: name.to_string(), opt: table.opts(), stride })
+    }
+    match model {
+        Model::Linear => run(linear::Linear::new(traj), &body.name, kmax, constraints),
+        Model::Newton => run(newton::Newton::new(traj), &body.name, kmax, constraints),
+        Model::NewtonDirect => run(newton::NewtonDirect::new(traj), &body.name, kmax, constraints),
+    }
+}
+
+/// A length in frames as a number of grid steps: rounded up for a minimum, down for a maximum.
+fn constraints_frames(frames: usize, stride: usize, up: bool) -> usize {
+    if up { frames.div_ceil(stride) } else { frames / stride }
+}
+
 /// Segments every body in parallel (rayon), one result per body in input order.
 pub fn segment_bodies(
     bodies: &[(RigidBody, BodyTrajectories)],
