@@ -80,16 +80,18 @@ try {
     if (moved.k > 1 && moved.c0 === moved.c1) fail(name, "seek did not move the highlighted segment");
     if (moved.frame !== moved.f1) fail(name, `frame() is ${moved.frame} after seek(${moved.f1})`);
 
-    // a click on a box (the middle segment of the first body) moves the cursor to its start
+    // a click on a box (the middle segment of the body with the most segments) moves the cursor to its start
     await page.evaluate(() => window.mocapseg.seek(0));
     const target = await page.evaluate(() => {
-      const boxes = [...document.querySelectorAll(".seg")].filter((e) => e.dataset.body === window.mocapseg.annotation.bodies[0].name);
+      const a = window.mocapseg.annotation, most = a.bodies.reduce((m, b) => (b.segments.length > m.segments.length ? b : m), a.bodies[0]);
+      const boxes = [...document.querySelectorAll(".seg")].filter((e) => e.dataset.body === most.name);
       const e = boxes[Math.floor(boxes.length / 2)];
       e.scrollIntoView({ block: "center" });
       return +e.dataset.start;
     });
     const mid = await page.evaluate(() => {
-      const boxes = [...document.querySelectorAll(".seg")].filter((e) => e.dataset.body === window.mocapseg.annotation.bodies[0].name);
+      const a = window.mocapseg.annotation, most = a.bodies.reduce((m, b) => (b.segments.length > m.segments.length ? b : m), a.bodies[0]);
+      const boxes = [...document.querySelectorAll(".seg")].filter((e) => e.dataset.body === most.name);
       const r = boxes[Math.floor(boxes.length / 2)].getBoundingClientRect();
       return { x: r.left + r.width / 2, y: r.top + r.height / 2 };
     });

@@ -2,7 +2,8 @@
 # Installs, pinned and project-local, every tool the checks need that cargo does not bring:
 #   .venv/           Python 3.11 with usd-core, pygltflib, trimesh, ezc3d, c3d (py-c3d), ruptures, numpy
 #   .venv-blender/   Python 3.11 with bpy (real Blender as a module; ~1 GB, only with --blender)
-#   node_modules/    the Khronos glTF-Validator (npm gltf-validator)
+#   node_modules/    the Khronos glTF-Validator (npm gltf-validator); three, esbuild, playwright-core (report)
+#   Debian packages  chromium and librsvg2-bin (rsvg-convert) for the report test, when missing (apt-get)
 # Idempotent: a tree already set up for the same pinned lists is not reinstalled. Wheels are kept in a
 # wheelhouse outside the tree (MOCAPSEG_WHEELS, default ~/.cache/mocapseg/wheels) so that a fresh clone on the
 # same machine (as CI is) installs without downloading again; npm keeps its cache in ~/.npm as usual.
@@ -36,6 +37,17 @@ if [ ! -f node_modules/.stamp ] || [ "$(cat node_modules/.stamp)" != "$(stamp pa
   echo "setup: installing node_modules from package-lock.json" >&2
   npm ci --silent --no-audit --no-fund
   stamp package-lock.json > node_modules/.stamp
+fi
+
+# The report test (scripts/check_report.sh) drives Debian's Chromium and renders SVG with librsvg; CI runs
+# as root on a bare machine, where apt-get installs them.
+missing=()
+[ -x /usr/bin/chromium ] || missing+=(chromium)
+command -v rsvg-convert > /dev/null || missing+=(librsvg2-bin)
+if [ "${#missing[@]}" -gt 0 ]; then
+  echo "setup: apt-get install ${missing[*]}" >&2
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" fonts-dejavu-core > /dev/null
 fi
 
 if [ "$want_blender" = 1 ]; then

@@ -4,7 +4,8 @@
 #   2. cargo fmt --check, cargo clippy -D warnings, cargo doc with rustdoc -D warnings (every doc link resolves)
 #   3. cargo test (unit, whole-file, malformed corpora, round trips, oracle comparisons)
 #   4. the corpus checks: every real file converted and validated (scripts/check_corpus.sh)
-#   5. real Blender (bpy 5.0.1) importing annotated exports (scripts/check_blender.sh)
+#   5. the report page in headless Chromium and the SVG timeline in librsvg (scripts/check_report.sh)
+#   6. real Blender (bpy 5.0.1) importing annotated exports (scripts/check_blender.sh)
 # Exits non-zero at the first failing stage; the last line counts the stages.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,6 +37,9 @@ ok
 
 stage "corpus checks"
 bash scripts/check_corpus.sh; ok
+
+stage "report page in Chromium, SVG timeline in librsvg"
+bash scripts/check_report.sh; ok
 
 stage "real Blender"
 bash scripts/check_blender.sh; ok

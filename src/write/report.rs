@@ -32,7 +32,7 @@ pub const THREE_JS: &str = include_str!("../../assets/report/three.min.js");
 const PAGE_JS: &str = include_str!("../../assets/report/report.js");
 const PAGE_CSS: &str = include_str!("../../assets/report/report.css");
 
-/// Poses the 3-D view plays: at most this many per second of take (every `step`-th frame).
+/// Poses the 3-D view plays: at most this many per second of take, to 1% (every `step`-th frame).
 pub const POSE_FPS: f64 = 30.0;
 
 /// The HTML page for a take and its annotation. `curves` are the error–K curves of the annotation's
@@ -170,7 +170,8 @@ fn gaps(take: &Take) -> Value {
 /// frame, quantized to i16 about the data's centre (`-32768`: missing), base64 of little-endian i16;
 /// with the edges to draw, and per annotation body the points and edges to highlight.
 fn poses(take: &Take, annotation: &Annotation) -> Value {
-    let step = if take.frame_rate > POSE_FPS { (take.frame_rate / POSE_FPS).ceil() as usize } else { 1 };
+    // (a 1% slack keeps 120.005 Hz at every 4th frame)
+    let step = ((take.frame_rate / POSE_FPS) * 0.99).ceil().max(1.0) as usize;
     let sampled: Vec<usize> = (0..take.frames).step_by(step.max(1)).collect();
     let (kind, names, edges, points): PoseParts = if let Some(sk) = take.skeleton.as_ref() {
         let mut names: Vec<String> = sk.joints.iter().map(|j| j.name.clone()).collect();

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# The report page and timeline in real renderers:
+#   - the committed three.js bundle (assets/report/three.min.js) is byte for byte what the pinned npm
+#     packages make of assets/report/three-entry.mjs (npm run build:report-three);
+#   - `mocapseg report` on a BVH and a C3D sample (and `batch --report` on samples/), then Debian's
+#     Chromium (headless, software WebGL) opens each page (scripts/check_report.mjs): no console error,
+#     no network request, WebGL canvas not blank, box counts, seek, click; screenshots in out/report-test;
+#   - each --svg timeline rendered by rsvg-convert (librsvg) and the PNG checked (scripts/check_svg.mjs).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=target/release/mocapseg
+out=out/report-test
+cargo build --release --quiet --bins
+rm -rf "$out"; mkdir -p "$out"
+
+fresh=$(mktemp -d)
+trap 'rm -rf "$fresh"' EXIT
+node_modules/.bin/esbuild assets/report/three-entry.mjs --bundle --format=iife --global-name=THREE --minify \
+  --legal-comments=eof --target=es2020 --log-level=warning --outfile="$fresh/three.min.js"
+if ! cmp -s "$fresh/three.min.js" assets/report/three.min.js; then
+  echo "check_report: assets/report/three.min.js differs from what the pinned three and esbuild make; run npm run build:report-three"
+  exit 1
+fi
+grep -q "build:report-three\": \"esbuild assets/report/three-entry.mjs --bundle --format=iife --global-name=THREE --minify --legal-comments=eof --target=es2020" package.json \
+  || { echo "check_report: package.json's build:report-three and this check build the bundle differently"; exit 1; }
+echo "three.js bundle: assets/report/three.min.js ($(wc -c < assets/report/three.min.js) bytes) is what three $(node -p 'JSON.parse(require("fs").readFileSync("node_modules/three/package.json")).version') and esbuild $(node_modules/.bin/esbuild --version) make"
+
+pages=()
+for src in samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh samples/c3dorg-s03_gait-pig.c3d; do
+  name=$(basename "${src%.*}")
+  "$bin" report "$src" -o "$out/$name.html" --svg "$out/$name.svg" 2> "$out/$name.log" || { cat "$out/$name.log"; exit 1; }
+  rsvg-convert "$out/$name.svg" -o "$out/$name.svg.png"
+  pages+=("$out/$name.html")
+  svgs+=("$out/$name.html" "$out/$name.svg" "$out/$name.svg.png")
+done
+batch_in=(samples/xia_angry_13_000.bvh samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh samples/c3dorg-s03_gait-pig.c3d)
+"$bin" batch "${batch_in[@]}" -o "$out/batch" --to glb --report 2> "$out/batch.log" || { cat "$out/batch.log"; exit 1; }
+n=$(find "$out/batch" -name '*.html' ! -name index.html | wc -l)
+links=$(grep -o '<a href="[^"]*\.html"' "$out/batch/index.html" | wc -l)
+if [ "$n" != "${#batch_in[@]}" ] || [ "$links" != "${#batch_in[@]}" ]; then
+  echo "check_report: batch --report wrote $n pages and $links index links for ${#batch_in[@]} inputs"; exit 1
+fi
+echo "batch --report: $n pages and an index linking each ($out/batch/index.html)"
+pages+=("$(find "$out/batch" -name 'xia*.html' | head -1)")
+
+node scripts/check_svg.mjs "${svgs[@]}"
+node scripts/check_report.mjs "$out" "${pages[@]}"
