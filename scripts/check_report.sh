@@ -33,6 +33,12 @@ for src in samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh samples/c3dorg-s03_gait-
   pages+=("$out/$name.html")
   svgs+=("$out/$name.html" "$out/$name.svg" "$out/$name.svg.png")
 done
+# a long real take too, where ../shared is there (2752 frames, 31 bodies)
+if [ -f ../shared/data/bvh/cmu_01_01_mb.bvh ]; then
+  "$bin" report ../shared/data/bvh/cmu_01_01_mb.bvh -o "$out/cmu_01_01_mb.html" 2> "$out/cmu_01_01_mb.log" \
+    || { cat "$out/cmu_01_01_mb.log"; exit 1; }
+  pages+=("$out/cmu_01_01_mb.html")
+fi
 batch_in=(samples/xia_angry_13_000.bvh samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh samples/c3dorg-s03_gait-pig.c3d)
 "$bin" batch "${batch_in[@]}" -o "$out/batch" --to glb --report 2> "$out/batch.log" || { cat "$out/batch.log"; exit 1; }
 n=$(find "$out/batch" -name '*.html' ! -name index.html | wc -l)
