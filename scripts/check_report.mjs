@@ -80,6 +80,17 @@ try {
     if (moved.k > 1 && moved.c0 === moved.c1) fail(name, "seek did not move the highlighted segment");
     if (moved.frame !== moved.f1) fail(name, `frame() is ${moved.frame} after seek(${moved.f1})`);
 
+    // the whole-body rows follow the cursor too: each activity is highlighted at its own start
+    const acts = await page.evaluate(() => {
+      const list = (window.mocapseg.annotation.whole_body || {}).activities || [];
+      return list.map((x) => {
+        window.mocapseg.seek(x.start);
+        const e = document.querySelector(".activity.current");
+        return e ? +e.dataset.start === x.start && +e.dataset.end === x.end : false;
+      });
+    });
+    if (acts.some((ok) => !ok)) fail(name, `seek: activity highlight wrong (${acts})`);
+
     // a click on a box (the middle segment of the body with the most segments) moves the cursor to its start
     await page.evaluate(() => window.mocapseg.seek(0));
     const target = await page.evaluate(() => {

@@ -33,6 +33,9 @@ for src in samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh samples/c3dorg-s03_gait-
   pages+=("$out/$name.html")
   svgs+=("$out/$name.html" "$out/$name.svg" "$out/$name.svg.png")
 done
+# the activity row, with activities put into a page's annotation (no analysis fills them yet)
+node scripts/report_with_activities.mjs "$out/pymo_AV_8Walk_Meredith_HVHA_Rep1.html" "$out/with-activities.html"
+pages+=("$out/with-activities.html")
 # a long real take too, where ../shared is there (2752 frames, 31 bodies)
 if [ -f ../shared/data/bvh/cmu_01_01_mb.bvh ]; then
   "$bin" report ../shared/data/bvh/cmu_01_01_mb.bvh -o "$out/cmu_01_01_mb.html" 2> "$out/cmu_01_01_mb.log" \

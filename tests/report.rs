@@ -142,6 +142,26 @@ fn the_page_carries_the_analysis_the_poses_and_the_curves() {
     let total: usize = bodies.iter().map(|b| b["segments"].as_array().unwrap().len()).sum();
     assert_eq!(svg.matches("<rect class=\"seg\" data-body=").count(), total);
     assert!(svg.trim_end().ends_with("</svg>"));
+
+    // activities (none found by the analysis yet) get their own SVG row, one box each
+    let mut annotation: mocapseg::annotation::Annotation = serde_json::from_value(segment.clone()).unwrap();
+    let n = annotation.frames;
+    let wb = annotation.whole_body.as_mut().unwrap();
+    for (id, (start, end)) in [(0, n / 2), (n / 2, n)].into_iter().enumerate() {
+        wb.activities.push(mocapseg::annotation::ActivityAnnotation {
+            id: id as u32,
+            start,
+            end,
+            start_time: start as f64 / take.frame_rate,
+            end_time: end as f64 / take.frame_rate,
+            label: format!("part <{id}>"),
+            episodes: vec![],
+        });
+    }
+    let svg = mocapseg::write::report::timeline_svg(&take, &annotation).unwrap();
+    assert_eq!(svg.matches("<rect class=\"activity\" data-body=\"whole body\"").count(), 2);
+    assert!(svg.contains("<title>part &lt;1&gt;</title>"), "labels are escaped");
+    assert!(svg.contains(">activities</text>"));
 }
 
 #[test]

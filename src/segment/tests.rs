@@ -778,3 +778,41 @@ fn newton_cut_columns_keep_every_edge_within_the_cut() {
     }
     assert!(exact > 1000 && cut > 1000, "exact {exact}, cut short {cut}");
 }
+
+/// The error–K curve's grid: with stride 1 it is the exact table; with a stride, every entry is the cost of
+/// a real segmentation whose key frames are on the grid (brute force over the grid), hence at least the
+/// exact OPT(K).
+#[test]
+fn strided_curve_is_the_grid_optimum_and_bounds_the_exact_one() {
+    let mut rng = Rng::new(77);
+    for trial in 0..6 {
+        let n = 17 + rng.below(6);
+        let data: Vec<f64> = (0..n * 2).map(|i| ((i / 10) as f64) + 0.3 * rng.normal()).collect();
+        let s = Signal::new(n, 2, data).unwrap();
+        let cost = L2::new(&s);
+        let cons = Constraints::new(1, None);
+        let exact = solve::k_link_table(&cost, 6, cons).unwrap().opts();
+        let same = super::Strided { inner: &cost, stride: 1 };
+        assert_eq!(solve::k_link_table(&same, 6, cons).unwrap().opts(), exact, "#{trial}");
+        let stride = 2 + trial % 3;
+        let grid = super::Strided { inner: &cost, stride };
+        let opts = solve::k_link_table(&grid, 6, cons).unwrap().opts();
+        // brute force over the grid's key frames: frames i·stride (and n)
+        let m = grid.len();
+        let mut best = [f64::INFINITY; 7];
+        for mask in 0u32..(1 << (m - 1)) {
+            let mut frames = vec![0];
+            frames.extend((1..m).filter(|i| mask >> (i - 1) & 1 == 1).map(|i| i * stride));
+            frames.push(n);
+            let k = frames.len() - 1;
+            if k <= 6 {
+                let e: f64 = frames.windows(2).map(|w| cost.error(w[0], w[1])).sum();
+                best[k] = best[k].min(e);
+            }
+        }
+        for k in 1..=6.min(m) {
+            assert!((opts[k - 1] - best[k]).abs() <= 1e-9 * (1.0 + best[k]), "#{trial} K={k}");
+            assert!(opts[k - 1] >= exact[k - 1] - 1e-9, "#{trial} K={k}: grid below the exact optimum");
+        }
+    }
+}
