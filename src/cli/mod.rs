@@ -70,7 +70,7 @@ pub struct ReportArgs {
     /// Also write a static SVG timeline (bodies × segments, episodes, activities, events).
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
-    /// Segment only (no primitives and episodes; boxes are then grey).
+    /// Do not find episodes (nor primitives, unless --codebook or --quant-step asks: boxes are then grey).
     #[arg(long)]
     pub no_episodes: bool,
     #[command(flatten)]
