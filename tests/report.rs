@@ -109,9 +109,16 @@ fn the_page_carries_the_analysis_the_poses_and_the_curves() {
         }
     }
     assert!(worst <= scale * 0.5 + 1e-6, "pose off by {worst} m (quantum {scale} m)");
-    // every body's bones are found for highlighting
-    for (b, edges) in bodies.iter().zip(pose["body_edges"].as_array().unwrap()) {
-        assert!(!edges.as_array().unwrap().is_empty(), "no bone to highlight for {}", b["name"]);
+    // every body has bones or points to highlight; a joint's body, the bones that hang off the joint
+    let (pts, edges) = (pose["body_points"].as_array().unwrap(), pose["body_edges"].as_array().unwrap());
+    for ((b, p), e) in bodies.iter().zip(pts).zip(edges) {
+        let (p, e) = (p.as_array().unwrap(), e.as_array().unwrap());
+        assert!(!p.is_empty() || !e.is_empty(), "nothing to highlight for {}", b["name"]);
+        if let Some(j) = names.iter().position(|n| *n == b["name"]) {
+            let all = pose["edges"].as_array().unwrap();
+            assert!(e.iter().all(|i| all[i.as_u64().unwrap() as usize][0] == j));
+            assert_eq!(e.len(), all.iter().filter(|x| x[0] == j).count(), "{}", b["name"]);
+        }
     }
 
     // the error–K curve: exact at this length (stride 1); OPT(K) is at most the chosen K-segmentation's

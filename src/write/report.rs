@@ -252,12 +252,8 @@ fn poses(take: &Take, annotation: &Annotation) -> Value {
         .iter()
         .map(|b| {
             let Some(j) = index(&b.name) else { return Vec::new() };
-            edges
-                .iter()
-                .enumerate()
-                .filter(|(_, e)| e[0] == j && b.markers.iter().any(|n| names[e[1]] == *n))
-                .map(|(i, _)| i)
-                .collect()
+            // a joint's rotation moves every bone that hangs off it
+            edges.iter().enumerate().filter(|(_, e)| e[0] == j).map(|(i, _)| i).collect()
         })
         .collect();
     json!({
