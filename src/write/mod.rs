@@ -13,6 +13,7 @@ pub mod bvh;
 pub mod c3d;
 pub mod gltf;
 pub mod trc;
+pub mod report;
 pub mod usd;
 pub mod usd_annotation;
 
