@@ -38,7 +38,7 @@ fn ours(bytes: &[u8]) -> usize {
     let t = mocapseg::read::bvh::read(
         Path::new("bench.bvh"),
         bytes,
-        &ReadOptions { bvh_unit: Some("cmu".into()) },
+        &ReadOptions { bvh_unit: Some("cmu".into()), ..Default::default() },
     )
     .expect("our reader");
     t.frames

@@ -15,7 +15,8 @@ fn main() -> std::process::ExitCode {
         eprintln!("usage: bvh_positions FILE.bvh [UNIT]");
         return std::process::ExitCode::from(2);
     };
-    let options = ReadOptions { bvh_unit: args.next().map(|u| u.to_string_lossy().into_owned()) };
+    let options =
+        ReadOptions { bvh_unit: args.next().map(|u| u.to_string_lossy().into_owned()), ..Default::default() };
     let take = match mocapseg::read::open(&path, &options) {
         Ok(t) => t,
         Err(e) => {

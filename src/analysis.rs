@@ -215,7 +215,25 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         timings.push(Timing { body: b.name.clone(), seconds: secs });
     }
     let markers: Vec<Vec<String>> = bodies.iter().map(|(b, _)| b.marker_names.clone()).collect();
-    let annotation = annotate(take.frame_rate, take.frames, &segs, &markers, options)?;
+    // The markers a segment's per-marker parameters belong to, in order: newton fits the moving ones.
+    let fitted: Vec<Vec<String>> = bodies
+        .iter()
+        .map(|(b, t)| match model {
+            Model::Linear => b.marker_names.clone(),
+            _ => segment::newton::moving(t)
+                .into_iter()
+                .filter_map(|i| b.marker_names.get(i).cloned())
+                .collect(),
+        })
+        .collect();
+    let mut annotation = annotate(take.frame_rate, take.frames, &segs, &markers, options)?;
+    for body in &mut annotation.bodies {
+        let Some(k) = segs.iter().position(|s| s.body == body.name) else { continue };
+        for (a, g) in body.segments.iter_mut().zip(&segs[k].segments) {
+            let names = &fitted[k];
+            a.params = param_map(options.model, &g.params, names);
+        }
+    }
     Ok((annotation, timings))
 }
 
@@ -383,7 +401,7 @@ fn annotate(
                     end_time: seconds(g.end),
                     error: g.error,
                     error_linf: g.error_linf,
-                    params: param_map(options.model, &g.params),
+                    params: param_map(options.model, &g.params, &[]),
                     symbol: None,
                     label: None,
                 })
@@ -494,18 +512,34 @@ fn fit_quantizer(q: &Quantizer, dims: usize) -> Quantizer {
 
 /// Named model parameters: newton's first five have names, the rest (per marker θ₀ and radius) are
 /// numbered; other models number theirs.
-fn param_map(model: ModelChoice, params: &[f64]) -> std::collections::BTreeMap<String, f64> {
-    let named: &[&str] = match model {
-        ModelChoice::Newton | ModelChoice::NewtonDirect => &["omega", "tau", "axis_x", "axis_y", "axis_z"],
-        _ => &[],
+/// A segment's parameters by name. newton: `omega`, `tau`, `axis_x/y/z`, then per fitted (moving) marker
+/// `<marker>.theta0` (rad, the angle at the segment's start) and `<marker>.radius` (m); linear: per marker
+/// `<marker>.vx/.vy/.vz` (m/frame). `markers` names the per-marker blocks in order; where it does not
+/// match the parameters (signals), the rest are `p000`, `p001`, ...
+fn param_map(
+    model: ModelChoice,
+    params: &[f64],
+    markers: &[String],
+) -> std::collections::BTreeMap<String, f64> {
+    let (shared, per): (&[&str], &[&str]) = match model {
+        ModelChoice::Newton | ModelChoice::NewtonDirect => {
+            (&["omega", "tau", "axis_x", "axis_y", "axis_z"], &["theta0", "radius"])
+        }
+        ModelChoice::Linear => (&[], &["vx", "vy", "vz"]),
+        _ => (&[], &[]),
     };
+    let by_marker = !per.is_empty() && params.len() == shared.len() + per.len() * markers.len();
     params
         .iter()
         .enumerate()
         .filter(|(_, v)| v.is_finite())
-        .map(|(i, &v)| match named.get(i) {
+        .map(|(i, &v)| match shared.get(i) {
             Some(n) => ((*n).to_string(), v),
-            None => (format!("p{:03}", i - named.len()), v),
+            None if by_marker => {
+                let k = i - shared.len();
+                (format!("{}.{}", markers[k / per.len()], per[k % per.len()]), v)
+            }
+            None => (format!("p{:03}", i - shared.len()), v),
         })
         .collect()
 }

@@ -96,7 +96,11 @@ pub fn summarise(take: &Take) -> Summary {
         joints: take.skeleton.as_ref().map(|sk| sk.joints.iter().map(|j| j.name.clone()).collect()),
         markers: take.markers.as_ref().map(|m| m.labels.clone()),
         gaps,
-        events: take.events.clone(),
+        events: {
+            let mut events = take.events.clone();
+            events.sort_by(|a, b| a.time.total_cmp(&b.time));
+            events
+        },
         analog: take.analog.as_ref().map(|a| AnalogSummary {
             rate: a.rate,
             channels: a.labels.clone(),
@@ -106,14 +110,39 @@ pub fn summarise(take: &Take) -> Summary {
     }
 }
 
+/// A rate as a person writes it: the fewest decimals (up to 9) that keep it within single precision
+/// (a relative 1e-7), where C3D stores rates and BVH frame times usually come from: 120.00048000192001
+/// is "120.00048", 25.000001907348633 is "25". The JSON keeps the exact value.
+pub fn rate(hz: f64) -> String {
+    if !hz.is_finite() {
+        return hz.to_string();
+    }
+    let tol = hz.abs() * 1e-7;
+    for d in 0..=9 {
+        let text = format!("{hz:.d$}");
+        if text.parse::<f64>().is_ok_and(|r| (r - hz).abs() <= tol) {
+            return text;
+        }
+    }
+    hz.to_string()
+}
+
 /// The human-readable form of a summary.
 pub fn render_text(s: &Summary) -> String {
     use std::fmt::Write;
     let mut o = String::new();
+    let format = match s.format {
+        Format::Bvh => "BVH",
+        Format::C3d => "C3D",
+    };
     let _ = writeln!(
         o,
-        "{}: {:?} {} frames @ {} Hz ({:.3} s), first frame {}",
-        s.file, s.format, s.frames, s.frame_rate, s.duration, s.first_frame
+        "{}: {format} {} frames @ {} Hz ({:.3} s), first frame {}",
+        s.file,
+        s.frames,
+        rate(s.frame_rate),
+        s.duration,
+        s.first_frame
     );
     let _ = writeln!(o, "  unit {} ({}), up axis {:?}", s.unit, s.unit_origin, s.up_axis);
     if let Some(p) = &s.processor {
@@ -134,11 +163,29 @@ pub fn render_text(s: &Summary) -> String {
         let _ = writeln!(o, "  gaps: {} markers with gaps, {} missing samples", with.len(), total);
     }
     if let Some(a) = &s.analog {
-        let _ = writeln!(o, "  analog: {} channels @ {} Hz, {} samples", a.channels.len(), a.rate, a.samples);
+        let _ = writeln!(
+            o,
+            "  analog: {} channels @ {} Hz, {} samples",
+            a.channels.len(),
+            rate(a.rate),
+            a.samples
+        );
     }
     let _ = writeln!(o, "  {} events", s.events.len());
     for e in &s.events {
         let _ = writeln!(o, "    {:>9.4} s  {} {}", e.time, e.context, e.label);
     }
     o
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn rates_read_as_people_write_them() {
+        assert_eq!(super::rate(120.00048000192001), "120.00048");
+        assert_eq!(super::rate(25.000001907348633), "25");
+        assert_eq!(super::rate(29.97), "29.97");
+        assert_eq!(super::rate(1.0 / 0.008333), "120.0048");
+        assert_eq!(super::rate(0.0), "0");
+    }
 }

@@ -31,7 +31,7 @@ struct Tally {
 /// line, or if an Ok take's arrays do not fit its counts.
 fn check(bytes: &[u8], what: &str, tally: &mut Tally) {
     let path = PathBuf::from("mutant.bvh");
-    let opts = ReadOptions { bvh_unit: None };
+    let opts = ReadOptions { bvh_unit: None, ..Default::default() };
     let r = catch_unwind(AssertUnwindSafe(|| mocapseg::read::bvh::read(&path, bytes, &opts)));
     match r {
         Err(_) => panic!("reader panicked on {what}"),

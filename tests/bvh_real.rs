@@ -139,7 +139,7 @@ fn bvh_to_bvh_round_trip_is_lossless_to_print_precision() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let a = mocapseg::read::open(&path, &ReadOptions::default()).unwrap();
         let text = mocapseg::write::bvh::to_string(&a).unwrap();
-        let opts = ReadOptions { bvh_unit: Some(a.source.unit.clone()) };
+        let opts = ReadOptions { bvh_unit: Some(a.source.unit.clone()), ..Default::default() };
         let b = mocapseg::read::read_bytes(Path::new("back.bvh"), text.as_bytes(), &opts).unwrap();
         let (sa, sb) = (a.skeleton.as_ref().unwrap(), b.skeleton.as_ref().unwrap());
         assert_eq!(b.frames, a.frames, "{name}");
@@ -169,7 +169,8 @@ fn writer_refuses_a_take_without_a_skeleton_and_writes_atomically() {
     let mut take = mocapseg::read::open(&path, &ReadOptions::default()).unwrap();
     let out = std::env::temp_dir().join(format!("mocapseg-bvh-{}.bvh", std::process::id()));
     mocapseg::write::bvh::write(&take, &out).unwrap();
-    let back = mocapseg::read::open(&out, &ReadOptions { bvh_unit: Some("cm".into()) }).unwrap();
+    let back = mocapseg::read::open(&out, &ReadOptions { bvh_unit: Some("cm".into()), ..Default::default() })
+        .unwrap();
     assert_eq!(back.frames, take.frames);
     std::fs::remove_file(&out).unwrap();
     take.skeleton = None;

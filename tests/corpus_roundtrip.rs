@@ -188,7 +188,7 @@ fn check_bvh(a: &Take, fig: &mut Figures) {
         Ok(t) => t,
         Err(e) => return fig.problems.push(format!("BVH write failed: {e}")),
     };
-    let opts = ReadOptions { bvh_unit: Some(a.source.unit.clone()) };
+    let opts = ReadOptions { bvh_unit: Some(a.source.unit.clone()), ..Default::default() };
     let b = match mocapseg::read::read_bytes(Path::new("back.bvh"), text.as_bytes(), &opts) {
         Ok(b) => b,
         Err(e) => return fig.problems.push(format!("written BVH does not read back: {e}")),

@@ -1,34 +1,48 @@
 //! `mocapseg convert`: read one file, write it in the format OUTPUT's extension names.
 
+use std::path::Path;
 use std::process::ExitCode;
 
 use super::{ConvertArgs, print_warnings};
 
 pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
+    args.read.check()?;
+    let analysis = args.analysis.options(false)?;
     mocapseg::write::check_not_input(&args.input, &args.output)?;
     let take = args.read.load(&args.input)?;
-    print_warnings(&take);
-    write_take(&take, &args.output, args.analysis.options(false)?.as_ref())?;
+    args.read.check_format(&args.input, take.source.format)?;
+    args.analysis.check_format(&args.input, take.source.format)?;
+    print_warnings(&take, &args.input);
+    let (options, notes) = annotate(&take, &args.input, analysis.as_ref())?;
+    for n in &notes {
+        eprintln!("mocapseg: warning: {n}");
+    }
+    mocapseg::write::write_any(&take, &args.output, &options)?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// Writes a take, with the analysis's annotation when one is asked (shared by `convert` and `batch`).
-pub fn write_take(
+/// The write options for a take, with the analysis's annotation when one is asked (shared by `convert`
+/// and `batch`), and the warnings of the analysis, each naming `input`.
+pub fn annotate(
     take: &mocapseg::Take,
-    output: &std::path::Path,
+    input: &Path,
     analysis: Option<&mocapseg::analysis::Options>,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<(mocapseg::write::WriteOptions, Vec<String>)> {
     let mut options = mocapseg::write::WriteOptions::default();
+    let mut notes = Vec::new();
     let nothing = take.frames == 0
         || mocapseg::analysis::take_bodies(take, &mocapseg::analysis::BodySource::Auto).is_empty();
     match analysis {
-        Some(_) if nothing => eprintln!(
-            "mocapseg: warning: {}: no rigid body to segment (no skeleton, no markers, or no frames): written without annotation",
-            take.source.file_name
-        ),
-        Some(analysis) => options.annotation = Some(mocapseg::analysis::analyse_take(take, analysis)?.0),
+        Some(_) if nothing => notes.push(format!(
+            "{}: no rigid body to segment (no skeleton, no markers, or no frames): written without annotation",
+            input.display()
+        )),
+        Some(analysis) => {
+            let annotation = mocapseg::analysis::analyse_take(take, analysis)?.0;
+            notes.extend(annotation.warnings.iter().map(|w| format!("{}: {}", input.display(), w.message)));
+            options.annotation = Some(annotation);
+        }
         None => {}
     }
-    mocapseg::write::write_any(take, output, &options)?;
-    Ok(())
+    Ok((options, notes))
 }

@@ -5,8 +5,10 @@ use std::process::ExitCode;
 use super::{InspectArgs, print_warnings};
 
 pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
+    args.input.check()?;
     let take = args.input.load(&args.file)?;
-    print_warnings(&take);
+    args.input.check_format(&args.file, take.source.format)?;
+    print_warnings(&take, &args.file);
     let summary = mocapseg::inspect::summarise(&take);
     if args.json {
         super::emit(&serde_json::to_string_pretty(&summary)?)?;

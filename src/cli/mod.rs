@@ -1,15 +1,24 @@
 //! Argument definitions (clap) and dispatch to one module per subcommand.
+//!
+//! Exit codes: 0 success, 1 an input (or output) failed, 2 usage: an option value outside its range or a
+//! combination of options that makes no sense. A usage error is one line on stderr naming the option and
+//! what it allows; option values are checked where clap parses them ([`values`]) or, for combinations,
+//! before any file is read ([`Usage`]). Numeric options take negative numbers (`--max-error -1`), so that
+//! the range check, not the parser, answers.
 
 mod batch;
 mod convert;
 mod episodes;
 mod inspect;
 mod segment;
+pub mod values;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use values::{at_least_1, non_negative, positive, shard, window};
 
 use mocapseg::read::ReadOptions;
 use mocapseg::take::UpAxis;
@@ -58,12 +67,12 @@ pub struct EpisodesArgs {
     /// A UTF-8 text file.
     #[arg(long, required = true)]
     pub text: PathBuf,
-    /// Window length in symbols (default: chosen from 4 to 7 by minimum description length).
-    #[arg(long)]
+    /// Window length in symbols, 2 to 32 (default: chosen from 4 to 7 by minimum description length).
+    #[arg(long, value_parser = window, allow_negative_numbers = true)]
     pub window: Option<usize>,
     /// A cut needs more votes than this (default: chosen by minimum description length in the default
     /// mode).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub threshold: Option<usize>,
     /// classic (Cohen & Adams 2001), bidirectional, bootstrap, or bootstrap-mdl (default).
     #[arg(long)]
@@ -94,12 +103,16 @@ pub struct InputArgs {
     /// BVH: y).
     #[arg(long, value_enum)]
     pub up: Option<UpArg>,
-    /// Multiply every length by this factor after unit conversion.
-    #[arg(long)]
+    /// Multiply every length by this factor after unit conversion (a positive number).
+    #[arg(long, value_parser = positive, allow_negative_numbers = true)]
     pub scale: Option<f64>,
-    /// Resample to this many frames per second (linear positions, slerp rotations).
-    #[arg(long)]
+    /// Resample to this many frames per second (linear positions, slerp rotations; a positive number).
+    #[arg(long, value_parser = positive, allow_negative_numbers = true)]
     pub fps: Option<f64>,
+    /// C3D: read the coordinates of samples flagged invalid (residual word < 0) as valid points, for
+    /// writers that flag every sample (the residual is then recorded as 0).
+    #[arg(long)]
+    pub ignore_residual: bool,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -110,7 +123,34 @@ pub enum UpArg {
 
 impl InputArgs {
     pub fn read_options(&self) -> ReadOptions {
-        ReadOptions { bvh_unit: self.bvh_unit.clone() }
+        ReadOptions { bvh_unit: self.bvh_unit.clone(), c3d_ignore_residual: self.ignore_residual }
+    }
+
+    /// Usage errors of the reading options alone (before any file is read).
+    pub fn check(&self) -> anyhow::Result<()> {
+        if let Some(u) = &self.bvh_unit
+            && mocapseg::read::bvh::metres_per_unit(u).is_none()
+        {
+            return Err(usage(format!(
+                "--bvh-unit {u}: expected m, cm, mm, in, cmu or a positive number of metres per unit"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Options that do not apply to this file's format: a usage error, never silently ignored.
+    pub fn check_format(&self, path: &std::path::Path, format: mocapseg::take::Format) -> anyhow::Result<()> {
+        use mocapseg::take::Format;
+        let p = path.display();
+        match format {
+            Format::C3d if self.bvh_unit.is_some() => Err(usage(format!(
+                "--bvh-unit applies to BVH files; {p} is a C3D file, which states its unit"
+            ))),
+            Format::Bvh if self.ignore_residual => Err(usage(format!(
+                "--ignore-residual applies to C3D files; {p} is a BVH file, which has no residuals"
+            ))),
+            _ => Ok(()),
+        }
     }
 
     /// Reads the file and applies the requested transforms.
@@ -177,22 +217,22 @@ pub struct AnalysisArgs {
     /// acceleration), linear (interpolation between key frames), l2 or poly (signals). Default newton.
     #[arg(long)]
     pub model: Option<String>,
-    /// Polynomial degree for --model poly (1 to 3).
-    #[arg(long, default_value_t = 2)]
-    pub degree: usize,
+    /// Polynomial degree for --model poly (1 to 3; default 2).
+    #[arg(long, allow_negative_numbers = true)]
+    pub degree: Option<usize>,
     /// Exactly K segments per body, minimum total error (K-link shortest path).
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", value_parser = at_least_1, allow_negative_numbers = true)]
     pub segments: Option<usize>,
     /// Fewest segments with total error <= D (metres²): Lagrangian search, made exact where the answer
     /// falls off the convex hull.
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", value_parser = non_negative, allow_negative_numbers = true)]
     pub max_error: Option<f64>,
     /// Fewest segments with every marker's error on every segment <= D (metres). The default solver,
     /// with D = 0.02.
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", value_parser = non_negative, allow_negative_numbers = true)]
     pub max_error_linf: Option<f64>,
     /// Least total error + P per segment (exact; PELT-pruned where the model allows).
-    #[arg(long, value_name = "P")]
+    #[arg(long, value_name = "P", value_parser = non_negative, allow_negative_numbers = true)]
     pub penalty: Option<f64>,
     /// C3D rigid bodies: a marker-set JSON file (schemas/bodies.schema.json) or the preset
     /// `plug-in-gait`. Default: markers grouped automatically by near-constant pairwise distances.
@@ -208,35 +248,36 @@ pub struct AnalysisArgs {
     /// partial and empty results.
     #[arg(long)]
     pub strict: bool,
-    /// Shortest segment, frames (default 2).
-    #[arg(long)]
+    /// Shortest segment, frames (at least 1; default 2).
+    #[arg(long, value_parser = at_least_1, allow_negative_numbers = true)]
     pub min_len: Option<usize>,
-    /// Longest segment, frames: bounds the search (faster on long takes); reported in the output.
-    #[arg(long)]
+    /// Longest segment, frames (at least 1): bounds the search (faster on long takes); reported in the
+    /// output.
+    #[arg(long, value_parser = at_least_1, allow_negative_numbers = true)]
     pub max_len: Option<usize>,
     /// Also make motion primitives and cut each body's sequence (and the whole-body one) into episodes
     /// with Voting Experts.
     #[arg(long)]
     pub episodes: bool,
     /// Uniform quantization step per primitive dimension (newton: omega, tau, axis x, y, z, duration);
-    /// one value serves all.
-    #[arg(long, value_delimiter = ',')]
+    /// one value serves all (positive numbers).
+    #[arg(long, value_delimiter = ',', value_parser = positive, allow_negative_numbers = true)]
     pub quant_step: Option<Vec<f64>>,
-    /// A k-means codebook of K primitives per body (default 8 with --episodes).
-    #[arg(long, value_name = "K")]
+    /// A k-means codebook of K primitives per body (at least 1; default 8 with --episodes).
+    #[arg(long, value_name = "K", value_parser = at_least_1, allow_negative_numbers = true)]
     pub codebook: Option<usize>,
-    /// Voting Experts window (default: chosen from 4 to 7 by minimum description length).
-    #[arg(long)]
+    /// Voting Experts window, 2 to 32 (default: chosen from 4 to 7 by minimum description length).
+    #[arg(long, value_parser = window, allow_negative_numbers = true)]
     pub window: Option<usize>,
     /// Voting Experts vote threshold (default: chosen by minimum description length).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub threshold: Option<usize>,
     /// Whole-body episodes: `consensus` (cuts at least a quarter of the bodies' own episodes agree on,
     /// within 0.1 s; the default) or `tuples` (Voting Experts over the whole-body symbol sequence).
     #[arg(long, value_name = "HOW")]
     pub whole_body: Option<String>,
-    /// Frames per second of a CSV/NPY signal (default 1: times are sample indices).
-    #[arg(long)]
+    /// Frames per second of a CSV/NPY signal (a positive number; default 1: times are sample indices).
+    #[arg(long, value_parser = positive, allow_negative_numbers = true)]
     pub rate: Option<f64>,
 }
 
@@ -251,13 +292,22 @@ pub struct BatchArgs {
     /// Output format.
     #[arg(long, default_value = "glb", value_parser = ["glb", "gltf", "usda", "bvh", "c3d"])]
     pub to: String,
-    /// Convert only shard i of n (1-based) of the sorted file list, e.g. for a cluster job array.
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<String>,
-    /// Worker threads (default: every core).
-    #[arg(long)]
+    /// Convert only shard I of N (1-based) of the sorted file list, e.g. for a cluster job array; `auto`
+    /// reads the array index and size of Slurm, Kubernetes Indexed Jobs, AWS Batch or SGE from the
+    /// environment (see the README).
+    #[arg(long, value_name = "I/N|auto", value_parser = shard)]
+    pub shard: Option<values::Shard>,
+    /// With `--shard auto`: the number of array tasks, for schedulers that do not say it (Kubernetes
+    /// Indexed Jobs: the Job's `completions`; AWS Batch: the array size).
+    #[arg(long, value_name = "N", value_parser = at_least_1, allow_negative_numbers = true)]
+    pub shard_count: Option<usize>,
+    /// Worker threads (at least 1; default: every core).
+    #[arg(long, value_parser = at_least_1, allow_negative_numbers = true)]
     pub jobs: Option<usize>,
-    /// Print a JSON report of every file (status, message, seconds) on stdout.
+    /// Redo every file, even those the output folder's manifest says are done with the same options.
+    #[arg(long)]
+    pub force: bool,
+    /// Print a JSON report of every file (status, warnings, message, seconds) on stdout.
     #[arg(long)]
     pub json: bool,
     #[command(flatten)]
@@ -268,7 +318,10 @@ pub struct BatchArgs {
 
 /// Parses the arguments and runs the subcommand.
 pub fn run() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return parse_error(e),
+    };
     let result = match cli.command {
         Command::Inspect(a) => inspect::run(&a),
         Command::Convert(a) => convert::run(&a),
@@ -278,6 +331,10 @@ pub fn run() -> ExitCode {
     };
     match result {
         Ok(code) => code,
+        Err(e) if e.downcast_ref::<Usage>().is_some() => {
+            eprintln!("mocapseg: {e}");
+            ExitCode::from(2)
+        }
         Err(e) => {
             eprintln!("mocapseg: {e}");
             ExitCode::from(1)
@@ -285,11 +342,53 @@ pub fn run() -> ExitCode {
     }
 }
 
-/// Prints a take's warnings, one line each, on stderr.
-pub fn print_warnings(take: &mocapseg::Take) {
-    for w in &take.warnings {
-        eprintln!("mocapseg: warning: {}: {w}", take.source.file_name);
+/// A usage error: an option value or a combination of options that makes no sense. Exit 2.
+#[derive(Debug)]
+pub struct Usage(pub String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
     }
+}
+
+impl std::error::Error for Usage {}
+
+/// A usage error as an `anyhow::Error` (exit 2).
+pub fn usage(message: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(Usage(message.into()))
+}
+
+/// Help and version as clap prints them; any other parse error as one line (its first paragraph,
+/// joined), exit 2.
+fn parse_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    let first: Vec<&str> =
+        text.lines().map(str::trim).skip_while(|l| l.is_empty()).take_while(|l| !l.is_empty()).collect();
+    let line = first.join(" ");
+    eprintln!("mocapseg: {}", line.strip_prefix("error: ").unwrap_or(&line));
+    ExitCode::from(2)
+}
+
+/// Prints a take's warnings, one line each, on stderr, naming the file by the path the user gave.
+pub fn print_warnings(take: &mocapseg::Take, path: &std::path::Path) {
+    for w in path_warnings(take, path) {
+        eprintln!("mocapseg: warning: {w}");
+    }
+}
+
+/// A take's warnings as printed and recorded: each prefixed with the path the user gave, as errors are.
+pub fn path_warnings(take: &mocapseg::Take, path: &std::path::Path) -> Vec<String> {
+    take.warnings.iter().map(|w| format!("{}: {w}", path.display())).collect()
 }
 
 /// Prints `text` and a newline on stdout. A closed pipe (`mocapseg … | head`) ends the output quietly

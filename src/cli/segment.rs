@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::ExitCode;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use mocapseg::analysis::{self, BodySource, ModelChoice, Options, WholeBodyEpisodes};
 use mocapseg::annotation::Annotation;
 use mocapseg::bodies::MarkerSet;
@@ -12,9 +12,12 @@ use mocapseg::segment::Solver;
 use mocapseg::understand::episodes::{Mode, VotingExperts};
 use mocapseg::understand::primitives::Quantizer;
 
-use super::{AnalysisArgs, SegmentArgs, print_warnings};
+use mocapseg::take::Format;
+
+use super::{AnalysisArgs, SegmentArgs, print_warnings, usage};
 
 pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
+    args.read.check()?;
     let options = args.analysis.options(true)?.context("no analysis asked")?;
     let (annotation, timings) = if is_signal(&args.input) {
         let signal = mocapseg::segment::signal_io::read_signal(&args.input)?;
@@ -22,7 +25,9 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
         analysis::analyse_signal(&signal, rate, &options)?
     } else {
         let take = args.read.load(&args.input)?;
-        print_warnings(&take);
+        args.read.check_format(&args.input, take.source.format)?;
+        args.analysis.check_format(&args.input, take.source.format)?;
+        print_warnings(&take, &args.input);
         analysis::analyse_take(&take, &options)?
     };
     if args.json {
@@ -54,7 +59,7 @@ fn table(a: &Annotation, timings: &[analysis::Timing]) -> String {
     if let Some(m) = s.max_len {
         let _ = write!(o, ", max-len {m}");
     }
-    let _ = writeln!(o, ", {} frames @ {} Hz", a.frames, a.frame_rate);
+    let _ = writeln!(o, ", {} frames @ {} Hz", a.frames, mocapseg::inspect::rate(a.frame_rate));
     let unit = if s.solver == "max-error-linf" { "m (L∞)" } else { "m² (sum)" };
     let _ = writeln!(
         o,
@@ -92,55 +97,89 @@ fn table(a: &Annotation, timings: &[analysis::Timing]) -> String {
 
 impl AnalysisArgs {
     /// The analysis options, or `None` when nothing was asked and `required` is false (plain convert).
+    /// Values were range-checked by clap (`super::values`); combinations that make no sense are usage
+    /// errors here (exit 2), checked whether or not an analysis is asked.
     pub fn options(&self, required: bool) -> anyhow::Result<Option<Options>> {
-        let solvers = [
-            self.segments.is_some(),
-            self.max_error.is_some(),
-            self.max_error_linf.is_some(),
-            self.penalty.is_some(),
+        let named = [
+            ("--segments", self.segments.is_some()),
+            ("--max-error", self.max_error.is_some()),
+            ("--max-error-linf", self.max_error_linf.is_some()),
+            ("--penalty", self.penalty.is_some()),
         ];
-        let asked =
-            solvers.iter().any(|&s| s) || self.model.is_some() || self.episodes || self.bodies.is_some();
+        let given: Vec<&str> = named.iter().filter(|(_, g)| *g).map(|(n, _)| *n).collect();
+        if given.len() > 1 {
+            return Err(usage(format!(
+                "{} name two solvers: give one of --segments, --max-error, --max-error-linf, --penalty",
+                given.join(" and ")
+            )));
+        }
+        if self.quant_step.is_some() && self.codebook.is_some() {
+            return Err(usage("--quant-step and --codebook are two quantizers: give one of them"));
+        }
+        if !self.episodes {
+            for (flag, g) in [
+                ("--window", self.window.is_some()),
+                ("--threshold", self.threshold.is_some()),
+                ("--whole-body", self.whole_body.is_some()),
+            ] {
+                if g {
+                    return Err(usage(format!(
+                        "{flag} applies to --episodes: add --episodes or leave {flag} out"
+                    )));
+                }
+            }
+        }
+        let model_name = self.model.as_deref().unwrap_or("newton");
+        if let Some(d) = self.degree {
+            if model_name != "poly" {
+                return Err(usage(format!("--degree applies to --model poly, not --model {model_name}")));
+            }
+            if !(1..=3).contains(&d) {
+                return Err(usage(format!("--degree {d}: must be 1, 2 or 3")));
+            }
+        }
+        let model = ModelChoice::parse(model_name, self.degree.unwrap_or(2)).map_err(|_| {
+            usage(format!("--model {model_name}: expected newton, linear, l2 or poly (or newton-direct)"))
+        })?;
+        let whole_body = match self.whole_body.as_deref() {
+            None => WholeBodyEpisodes::default(),
+            Some(name) => WholeBodyEpisodes::parse(name)
+                .map_err(|_| usage(format!("--whole-body {name}: expected consensus or tuples")))?,
+        };
+        let asked = !given.is_empty() || self.model.is_some() || self.episodes || self.bodies.is_some();
         if !asked && !required {
             return Ok(None);
         }
-        if solvers.iter().filter(|&&s| s).count() > 1 {
-            bail!("give one of --segments, --max-error, --max-error-linf, --penalty");
-        }
         let solver = if let Some(k) = self.segments {
-            if k == 0 {
-                bail!("--segments must be at least 1");
-            }
             Solver::K(k)
         } else if let Some(d) = self.max_error {
-            Solver::MaxError(check_bound("--max-error", d)?)
+            Solver::MaxError(d)
         } else if let Some(d) = self.penalty {
-            Solver::Penalised(check_bound("--penalty", d)?)
+            Solver::Penalised(d)
         } else {
-            Solver::MaxErrorLinf(check_bound(
-                "--max-error-linf",
-                self.max_error_linf.unwrap_or(DEFAULT_LINF),
-            )?)
+            Solver::MaxErrorLinf(self.max_error_linf.unwrap_or(DEFAULT_LINF))
         };
-        let model = ModelChoice::parse(self.model.as_deref().unwrap_or("newton"), self.degree)?;
         let bodies = match self.bodies.as_deref() {
             None => BodySource::Auto,
-            Some("plug-in-gait") => BodySource::Set(MarkerSet::plug_in_gait()),
-            Some(path) => {
-                let p = Path::new(path);
-                let text = std::fs::read_to_string(p).with_context(|| format!("{path}: cannot read"))?;
-                BodySource::Set(MarkerSet::from_json(p, &text)?)
-            }
+            Some(name) => match PRESETS.iter().find(|(p, _)| *p == name) {
+                Some((_, set)) => BodySource::Set(set()),
+                None => {
+                    let p = Path::new(name);
+                    if !p.exists() {
+                        let presets: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+                        return Err(usage(format!(
+                            "--bodies {name}: no such file, and not a preset (presets: {})",
+                            presets.join(", ")
+                        )));
+                    }
+                    let text = std::fs::read_to_string(p).with_context(|| format!("{name}: cannot read"))?;
+                    BodySource::Set(MarkerSet::from_json(p, &text)?)
+                }
+            },
         };
         let primitives = if self.episodes || self.quant_step.is_some() || self.codebook.is_some() {
             Some(match (&self.quant_step, self.codebook) {
-                (Some(_), Some(_)) => bail!("give one of --quant-step, --codebook"),
-                (Some(steps), None) => {
-                    if steps.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-                        bail!("--quant-step values must be positive");
-                    }
-                    Quantizer::Uniform { steps: steps.clone() }
-                }
+                (Some(steps), _) => Quantizer::Uniform { steps: steps.clone() },
                 (None, k) => Quantizer::Codebook { k: k.unwrap_or(DEFAULT_CODEBOOK), seed: 1 },
             })
         } else {
@@ -170,22 +209,44 @@ impl AnalysisArgs {
             strict: self.strict,
             primitives,
             episodes,
-            whole_body: match self.whole_body.as_deref() {
-                None => WholeBodyEpisodes::default(),
-                Some(name) => WholeBodyEpisodes::parse(name)?,
-            },
+            whole_body,
         }))
     }
+
+    /// Options that do not apply to this file's format: a usage error (exit 2), never silently ignored.
+    pub fn check_format(&self, path: &Path, format: Format) -> anyhow::Result<()> {
+        if format == Format::Bvh
+            && let Some(b) = &self.bodies
+        {
+            return Err(usage(format!(
+                "--bodies {b} applies to C3D markers; {} is a BVH file, whose bodies are its skeleton's joints \
+                 (choose them with --body NAME)",
+                path.display()
+            )));
+        }
+        if let Some(m @ ("l2" | "poly")) = self.model.as_deref() {
+            return Err(usage(format!(
+                "--model {m} is for CSV/NPY signals; {} is a capture, whose bodies take newton or linear",
+                path.display()
+            )));
+        }
+        if self.rate.is_some() {
+            return Err(usage(format!(
+                "--rate applies to CSV/NPY signals; {} states its own rate (resample with --fps)",
+                path.display()
+            )));
+        }
+        Ok(())
+    }
 }
+
+/// A named marker set.
+pub type Preset = (&'static str, fn() -> MarkerSet);
+
+/// The marker-set presets `--bodies` takes by name.
+pub const PRESETS: &[Preset] = &[("plug-in-gait", MarkerSet::plug_in_gait)];
 
 /// The L∞ bound used when no solver is named: 2 cm of root-summed-square error per marker and segment.
 pub const DEFAULT_LINF: f64 = 0.02;
 /// Codebook size when `--episodes` is asked without a quantizer.
 pub const DEFAULT_CODEBOOK: usize = 8;
-
-fn check_bound(flag: &str, d: f64) -> anyhow::Result<f64> {
-    if !(d.is_finite() && d >= 0.0) {
-        bail!("{flag} must be a non-negative number, got {d}");
-    }
-    Ok(d)
-}

@@ -1205,7 +1205,7 @@ mod tests {
     use nalgebra::Vector3;
 
     fn opts(unit: &str) -> ReadOptions {
-        ReadOptions { bvh_unit: Some(unit.into()) }
+        ReadOptions { bvh_unit: Some(unit.into()), ..Default::default() }
     }
 
     fn ok(text: &str) -> Take {

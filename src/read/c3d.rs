@@ -43,6 +43,26 @@ use crate::{Error, Result};
 /// One C3D block: the unit of the header, parameter and data sections.
 pub const BLOCK: usize = 512;
 
+/// What the reader may be told.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Options {
+    /// Read the coordinates of samples flagged invalid (residual word < 0) as valid points, with residual
+    /// 0, for writers that flag every sample although their coordinates are real; said in a warning.
+    pub ignore_residual: bool,
+}
+
+/// How the warning of a file cut short begins (the take holds the frames before the cut): a caller that
+/// must tell a partial take from a whole one (`batch`'s status) looks for it with [`is_truncation`].
+pub const TRUNCATED: &str = "the file ends after";
+
+/// How the warning of a file whose every sample is flagged invalid begins (see [`is_truncation`]).
+pub const ALL_INVALID: &str = "no motion:";
+
+/// Whether a reader warning says the file was cut short.
+pub fn is_truncation(warning: &str) -> bool {
+    warning.starts_with(TRUNCATED)
+}
+
 /// The processor type of a C3D file: how its numbers are stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Processor {
@@ -555,7 +575,22 @@ fn parse_head(path: &Path, head: &[u8], file_len: usize) -> Result<Head> {
             }
             let nblocks = ps[2] as usize;
             let end = if nblocks > 0 { pstart + nblocks * BLOCK } else { pstart + BLOCK };
-            groups = parse_parameters(head, pstart, end, proc, &mut warnings);
+            let mut walk = Vec::new();
+            groups = parse_parameters(head, pstart, end, proc, &mut walk);
+            if groups.is_empty() && Processor::from_code(ps[3]).is_none() {
+                // Neither a processor type nor one readable record: the header points at something else.
+                // Refused in one line; the walk's complaints about the garbage it found are not the cause.
+                return Err(Error::at_byte(
+                    path,
+                    0,
+                    format!(
+                        "the parameter section cannot be found: the header names block {pblock} (byte {pstart}), \
+                         which holds no parameter record and processor type {} (expected 84, 85 or 86)",
+                        ps[3]
+                    ),
+                ));
+            }
+            warnings.append(&mut walk);
             if groups.is_empty() {
                 warnings.push(format!("the parameter section at byte {pstart} holds no parameters"));
             }
@@ -749,7 +784,7 @@ fn parse_head(path: &Path, head: &[u8], file_len: usize) -> Result<Head> {
             ));
         }
         warnings.push(format!(
-            "the file ends after {available} of {frames} frames (at byte {}); read {available}",
+            "{TRUNCATED} {available} of {frames} frames (at byte {}); read {available}",
             data_offset + available * frame_bytes
         ));
         frames = available as u64;
@@ -1040,7 +1075,7 @@ fn guess_unit(positions: &[[f32; 3]]) -> (&'static str, f64) {
     (if p95 < 50.0 { "m" } else { "mm" }, p95)
 }
 
-fn finish(path: &Path, mut head: Head, mut samples: Samples) -> Take {
+fn finish(path: &Path, mut head: Head, mut samples: Samples, options: &Options) -> Take {
     let l = head.layout.clone();
     let mut warnings = std::mem::take(&mut head.warnings);
     let (unit, mpu, unit_origin) = match head.unit.as_deref().map(|u| (u, metres_per_unit(u))) {
@@ -1061,7 +1096,15 @@ fn finish(path: &Path, mut head: Head, mut samples: Samples) -> Take {
     };
     let mut zeros = 0usize;
     let mut valid = 0usize;
-    for (p, r) in samples.positions.iter_mut().zip(&samples.residuals) {
+    let mut revived = 0usize;
+    let mut flagged_with_coordinates = 0usize;
+    for (p, r) in samples.positions.iter_mut().zip(samples.residuals.iter_mut()) {
+        let real = *r < 0.0 && p.iter().all(|v| v.is_finite()) && p.iter().any(|v| *v != 0.0);
+        flagged_with_coordinates += real as usize;
+        if real && options.ignore_residual {
+            *r = 0.0;
+            revived += 1;
+        }
         if *r < 0.0 {
             *p = [f32::NAN; 3];
         } else {
@@ -1079,8 +1122,26 @@ fn finish(path: &Path, mut head: Head, mut samples: Samples) -> Take {
              the C3D spec says (some writers mark gaps that way)"
         ));
     }
+    if revived > 0 {
+        warnings.push(format!(
+            "{revived} samples flagged invalid (residual word < 0) read as valid points with residual 0 \
+             (--ignore-residual)"
+        ));
+    }
     if valid == 0 && !samples.positions.is_empty() {
-        warnings.push(format!("all {} samples are invalid (residual word < 0)", samples.positions.len()));
+        let hint = if flagged_with_coordinates > 0 {
+            format!(
+                "; {flagged_with_coordinates} of them hold coordinates, which --ignore-residual reads as valid \
+                 points"
+            )
+        } else {
+            String::new()
+        };
+        warnings.push(format!(
+            "{} all {} samples are invalid (residual word < 0){hint}",
+            ALL_INVALID,
+            samples.positions.len()
+        ));
     }
     let markers = if l.points > 0 {
         Some(Markers {
@@ -1126,6 +1187,11 @@ fn finish(path: &Path, mut head: Head, mut samples: Samples) -> Take {
 
 /// Reads a C3D file already in memory. `path` names it in messages.
 pub fn read(path: &Path, bytes: &[u8]) -> Result<Take> {
+    read_with(path, bytes, &Options::default())
+}
+
+/// [`read`] with options.
+pub fn read_with(path: &Path, bytes: &[u8], options: &Options) -> Result<Take> {
     let head = parse_head(path, bytes, bytes.len())?;
     let l = &head.layout;
     let mut samples = Samples::new(&head);
@@ -1136,12 +1202,17 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Take> {
     {
         samples.decode(l, data);
     }
-    Ok(finish(path, head, samples))
+    Ok(finish(path, head, samples, options))
 }
 
 /// Reads a C3D file from disk, streaming the data section so peak memory stays near the Take's size
 /// (the file is never held whole).
 pub fn open(path: &Path) -> Result<Take> {
+    open_with(path, &Options::default())
+}
+
+/// [`open`] with options.
+pub fn open_with(path: &Path, options: &Options) -> Result<Take> {
     let io = |e| Error::io(path, e);
     let mut file = std::fs::File::open(path).map_err(io)?;
     let file_len = file.metadata().map_err(io)?.len() as usize;
@@ -1177,7 +1248,7 @@ pub fn open(path: &Path) -> Result<Take> {
             left -= k;
         }
     }
-    Ok(finish(path, head, samples))
+    Ok(finish(path, head, samples, options))
 }
 
 /// Whether bytes look like a C3D file (the key 0x50 in byte 1).

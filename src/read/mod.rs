@@ -17,12 +17,20 @@ pub struct ReadOptions {
     /// BVH carries no unit: "m", "cm", "mm", "in", "cmu" (CMU/ASF units, 0.0254/0.45 m) or a number of
     /// metres per unit; `None` guesses from the skeleton's size (see `read::bvh`).
     pub bvh_unit: Option<String>,
+    /// C3D: read samples flagged invalid as valid points (see [`c3d::Options::ignore_residual`]).
+    pub c3d_ignore_residual: bool,
+}
+
+impl ReadOptions {
+    fn c3d(&self) -> c3d::Options {
+        c3d::Options { ignore_residual: self.c3d_ignore_residual }
+    }
 }
 
 /// Reads a C3D or BVH file into a Take.
 pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
     if has_extension(path, "c3d") {
-        return c3d::open(path); // streams the data: peak memory near the Take's size
+        return c3d::open_with(path, &options.c3d()); // streams the data: peak memory near the Take's size
     }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     read_bytes(path, &bytes, options)
@@ -33,7 +41,7 @@ pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
 pub fn read_bytes(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Take> {
     match detect(path, bytes) {
         Some(Format::Bvh) => bvh::read(path, bytes, options),
-        Some(Format::C3d) => c3d::read(path, bytes),
+        Some(Format::C3d) => c3d::read_with(path, bytes, &options.c3d()),
         _ => Err(Error::Unsupported {
             file: path.to_path_buf(),
             message: format!("not a C3D or BVH file ({} bytes)", bytes.len()),

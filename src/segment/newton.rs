@@ -254,11 +254,9 @@ fn plane_normal(s: &Sym, centroid: V3) -> (f64, V3) {
 /// How far (metres) a marker may stray from its first valid position and still count as not moving.
 pub const STILL: f64 = 1e-9;
 
-/// The body's markers that move. A marker that never leaves its first position (by more than [`STILL`])
-/// sits at the joint or is fixed in the parent's frame: it has no angle for eq. 7 to fit, so the model
-/// leaves it out. It has no error to contribute, and kept in it would only pull the shared `ω, τ` of the
-/// other markers towards 0. A body with no moving marker has zero error on every segment.
-pub fn moving_markers(t: &BodyTrajectories) -> BodyTrajectories {
+/// The indices of the body's markers that move (see [`moving_markers`]): the markers whose `[θ_i, r_i]`
+/// follow the shared parameters in [`Cost::params`], in this order.
+pub fn moving(t: &BodyTrajectories) -> Vec<usize> {
     let moves = |i: usize| {
         let mut first = None;
         (0..t.frames).filter_map(|f| t.get(f, i)).any(|q| {
@@ -266,7 +264,15 @@ pub fn moving_markers(t: &BodyTrajectories) -> BodyTrajectories {
             (0..3).any(|k| (q[k] - p[k]).abs() > STILL)
         })
     };
-    let keep: Vec<usize> = (0..t.markers).filter(|&i| moves(i)).collect();
+    (0..t.markers).filter(|&i| moves(i)).collect()
+}
+
+/// The body's markers that move. A marker that never leaves its first position (by more than [`STILL`])
+/// sits at the joint or is fixed in the parent's frame: it has no angle for eq. 7 to fit, so the model
+/// leaves it out. It has no error to contribute, and kept in it would only pull the shared `ω, τ` of the
+/// other markers towards 0. A body with no moving marker has zero error on every segment.
+pub fn moving_markers(t: &BodyTrajectories) -> BodyTrajectories {
+    let keep = moving(t);
     if keep.len() == t.markers {
         return t.clone();
     }

@@ -534,7 +534,7 @@ mod tests {
 
     fn back(t: &Take) -> Take {
         let text = to_string(t).unwrap();
-        let o = crate::read::ReadOptions { bvh_unit: Some("m".into()) };
+        let o = crate::read::ReadOptions { bvh_unit: Some("m".into()), ..Default::default() };
         crate::read::bvh::read(Path::new("b.bvh"), text.as_bytes(), &o).unwrap()
     }
 

@@ -1,0 +1,196 @@
+//! The command line's exit codes, the whole table: the real binary run on the shipped samples. 0 success,
+//! 1 a bad input file, 2 usage (an option value outside its range, or options that make no sense
+//! together), each usage error one line on stderr naming the option and what it allows.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_mocapseg"))
+}
+
+fn sample(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("samples").join(name).display().to_string()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mocapseg-exit-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the binary runs")
+}
+
+/// (arguments after the subcommand's input and output, words the one line must contain)
+const USAGE: &[(&str, &[&str], &[&str])] = &[
+    // invalid values: exit 2 naming the option and what is allowed
+    ("convert", &["--segments", "0"], &["--segments", "at least 1"]),
+    ("convert", &["--segments", "-3"], &["--segments", "at least 1"]),
+    ("convert", &["--fps", "0"], &["--fps", "positive"]),
+    ("convert", &["--fps", "-25"], &["--fps", "positive"]),
+    ("convert", &["--scale", "0"], &["--scale", "positive"]),
+    ("convert", &["--max-error", "nan"], &["--max-error", "finite"]),
+    ("convert", &["--max-error", "-1"], &["--max-error", "at least 0"]),
+    ("convert", &["--max-error=-1"], &["--max-error", "at least 0"]),
+    ("convert", &["--max-error-linf", "inf"], &["--max-error-linf", "finite"]),
+    ("convert", &["--penalty", "-0.5"], &["--penalty", "at least 0"]),
+    ("convert", &["--codebook", "0"], &["--codebook", "at least 1"]),
+    ("convert", &["--min-len", "0"], &["--min-len", "at least 1"]),
+    ("convert", &["--max-len", "0"], &["--max-len", "at least 1"]),
+    ("convert", &["--episodes", "--window", "0"], &["--window", "2 to 32"]),
+    ("convert", &["--episodes", "--window", "1"], &["--window", "2 to 32"]),
+    ("convert", &["--episodes", "--window", "100"], &["--window", "2 to 32"]),
+    ("convert", &["--episodes", "--quant-step", "0.1,-1"], &["--quant-step", "positive"]),
+    ("convert", &["--model", "spline"], &["--model spline", "newton, linear"]),
+    ("convert", &["--model", "poly", "--degree", "4"], &["--degree 4", "1, 2 or 3"]),
+    ("convert", &["--bvh-unit", "furlong"], &["--bvh-unit furlong", "cmu"]),
+    ("convert", &["--up", "x"], &["--up", "y, z"]),
+    ("convert", &["--episodes", "--whole-body", "all"], &["--whole-body all", "consensus or tuples"]),
+    ("convert", &["--bodies", "plug-in-gate"], &["--bodies plug-in-gate", "presets: plug-in-gait"]),
+    ("convert", &["--no-such-flag"], &["--no-such-flag"]),
+    // combinations that make no sense
+    ("convert", &["--segments", "5", "--max-error", "0.1"], &["--segments and --max-error", "one of"]),
+    ("convert", &["--penalty", "1", "--max-error-linf", "0.1"], &["--max-error-linf and --penalty"]),
+    ("convert", &["--episodes", "--quant-step", "0.1", "--codebook", "4"], &["--quant-step and --codebook"]),
+    ("convert", &["--window", "5"], &["--window applies to --episodes"]),
+    ("convert", &["--threshold", "3"], &["--threshold applies to --episodes"]),
+    ("convert", &["--whole-body", "tuples"], &["--whole-body applies to --episodes"]),
+    ("convert", &["--degree", "2"], &["--degree applies to --model poly"]),
+    ("convert", &["--bodies", "plug-in-gait"], &["--bodies plug-in-gait applies to C3D", "BVH"]),
+    ("convert", &["--ignore-residual"], &["--ignore-residual applies to C3D"]),
+    ("convert", &["--model", "l2"], &["--model l2 is for CSV/NPY signals"]),
+    ("convert", &["--rate", "100"], &["--rate applies to CSV/NPY signals"]),
+    ("segment", &["--segments", "0"], &["--segments", "at least 1"]),
+    ("segment", &["--max-error", "-1"], &["--max-error", "at least 0"]),
+    ("segment", &["--segments", "2", "--penalty", "1"], &["--segments and --penalty"]),
+    ("segment", &["--bodies", "plug-in-gait"], &["--bodies plug-in-gait applies to C3D"]),
+    ("inspect", &["--fps", "0"], &["--fps", "positive"]),
+    ("batch", &["--shard", "0/3"], &["--shard", "1 <= I <= N"]),
+    ("batch", &["--shard", "4/3"], &["--shard", "1 <= I <= N"]),
+    ("batch", &["--shard", "two"], &["--shard", "auto"]),
+    ("batch", &["--jobs", "0"], &["--jobs", "at least 1"]),
+    ("batch", &["--to", "fbx"], &["--to", "glb"]),
+    ("batch", &["--rate", "100"], &["--rate applies to CSV/NPY signals"]),
+    ("batch", &["--shard-count", "4"], &["--shard-count applies to --shard auto"]),
+    ("batch", &["--shard", "1/2", "--shard-count", "4"], &["--shard-count applies to --shard auto"]),
+    ("batch", &["--segments", "5", "--max-error", "0.1"], &["--segments and --max-error"]),
+];
+
+fn command(sub: &str, out: &std::path::Path, extra: &[&str]) -> Vec<String> {
+    let input = sample("xia_angry_13_000.bvh");
+    let mut v: Vec<String> = vec![sub.into(), input];
+    match sub {
+        "convert" => v.extend(["-o".into(), out.join("out.glb").display().to_string()]),
+        "batch" => v.extend(["-o".into(), out.join("batch").display().to_string()]),
+        _ => {}
+    }
+    v.extend(extra.iter().map(|s| s.to_string()));
+    v
+}
+
+#[test]
+fn every_usage_error_exits_2_in_one_line_naming_the_option() {
+    let d = tmp("usage");
+    for (sub, extra, words) in USAGE {
+        let args = command(sub, &d, extra);
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = run(&refs);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{sub} {extra:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{sub} {extra:?}: not one line: {err}");
+        assert!(err.starts_with("mocapseg: "), "{err}");
+        for w in *words {
+            assert!(err.contains(w), "{sub} {extra:?}: {err:?} lacks {w:?}");
+        }
+        // a usage error writes nothing
+        assert!(!d.join("out.glb").exists(), "{sub} {extra:?} wrote an output");
+    }
+}
+
+#[test]
+fn shard_auto_without_a_scheduler_is_a_usage_error_naming_the_variables() {
+    let d = tmp("auto");
+    let mut cmd = bin();
+    for var in ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX", "SGE_TASK_ID"] {
+        cmd.env_remove(var);
+    }
+    let o = cmd
+        .args(["batch", &sample("xia_angry_13_000.bvh"), "-o"])
+        .arg(d.join("o"))
+        .args(["--shard", "auto"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    for var in ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX", "SGE_TASK_ID"] {
+        assert!(err.contains(var), "{err}");
+    }
+    // Kubernetes gives no count: the option is named
+    let o = bin()
+        .env("JOB_COMPLETION_INDEX", "0")
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .args(["batch", &sample("xia_angry_13_000.bvh"), "-o"])
+        .arg(d.join("o"))
+        .args(["--shard", "auto"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--shard-count"), "{err}");
+}
+
+#[test]
+fn bad_input_files_exit_1_and_success_exits_0() {
+    let d = tmp("input");
+    let garbage = d.join("garbage.c3d");
+    std::fs::write(&garbage, b"not a c3d file at all").unwrap();
+    let missing = d.join("missing.bvh");
+    let bad_bodies = d.join("bodies.json");
+    std::fs::write(&bad_bodies, b"{ not json").unwrap();
+    let out = d.join("o.glb").display().to_string();
+    let cases: Vec<(Vec<String>, i32)> = vec![
+        (vec!["convert".into(), garbage.display().to_string(), "-o".into(), out.clone()], 1),
+        (vec!["convert".into(), missing.display().to_string(), "-o".into(), out.clone()], 1),
+        (vec!["inspect".into(), garbage.display().to_string()], 1),
+        (vec!["segment".into(), missing.display().to_string()], 1),
+        (
+            vec![
+                "segment".into(),
+                sample("c3dorg-s03_gait-pig.c3d"),
+                "--bodies".into(),
+                bad_bodies.display().to_string(),
+            ],
+            1,
+        ),
+        (vec!["inspect".into(), sample("xia_angry_13_000.bvh")], 0),
+        (vec!["convert".into(), sample("xia_angry_13_000.bvh"), "-o".into(), out.clone()], 0),
+        (vec!["segment".into(), sample("xia_angry_13_000.bvh"), "--segments".into(), "3".into()], 0),
+        (vec!["segment".into(), sample("xia_angry_13_000.bvh"), "--max-error".into(), "0".into()], 0),
+    ];
+    for (args, code) in cases {
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = run(&refs);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
+        if code == 1 {
+            assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+            // the one line names the bad file
+            let bad = ["garbage.c3d", "missing.bvh", "bodies.json"];
+            let named = bad.iter().find(|b| args.iter().any(|a| a.ends_with(*b))).unwrap();
+            assert!(err.contains(named), "{args:?}: {err}");
+        }
+    }
+}
+
+#[test]
+fn help_and_version_exit_0() {
+    for args in [&["--help"][..], &["--version"], &["batch", "--help"]] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}");
+        assert!(!o.stdout.is_empty());
+    }
+}
