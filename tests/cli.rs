@@ -250,7 +250,7 @@ fn segment_json_is_contiguous_covers_the_take_and_has_k_segments() {
         "--max-error",
         "1",
     ]));
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2), "two solvers are a usage error");
 }
 
 #[test]

@@ -44,12 +44,14 @@ fn batch(lib: &Path, out: &Path, extra: &[&str]) -> Output {
 
 /// The `--json` reports by input file name.
 fn reports(o: &Output) -> BTreeMap<String, serde_json::Value> {
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", stderr(o)));
+    let v: serde_json::Value =
+        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", stderr(o)));
     v.as_array()
         .unwrap()
         .iter()
         .map(|r| {
-            let name = Path::new(r["input"].as_str().unwrap()).file_name().unwrap().to_string_lossy().into_owned();
+            let name =
+                Path::new(r["input"].as_str().unwrap()).file_name().unwrap().to_string_lossy().into_owned();
             (name, r.clone())
         })
         .collect()
@@ -152,7 +154,8 @@ fn kill_mid_run(signal: &str) {
     std::fs::create_dir_all(&lib).unwrap();
     let n = 16;
     for k in 0..n {
-        std::fs::copy(sample("pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh"), lib.join(format!("take{k:02}.bvh"))).unwrap();
+        std::fs::copy(sample("pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh"), lib.join(format!("take{k:02}.bvh")))
+            .unwrap();
     }
     let out = d.join("out");
     let manifest = out.join("mocapseg-manifest.jsonl");
@@ -274,7 +277,10 @@ fn statuses_say_what_became_of_each_file_and_strict_fails_them() {
     assert!(!out.join("flipped.glb").exists());
     // the manifest carries the same texts
     let manifest = std::fs::read_to_string(out.join("mocapseg-manifest.jsonl")).unwrap();
-    assert!(manifest.lines().any(|l| l.contains("\"partial\"") && l.contains("51 of 142 frames")), "{manifest}");
+    assert!(
+        manifest.lines().any(|l| l.contains("\"partial\"") && l.contains("51 of 142 frames")),
+        "{manifest}"
+    );
     // progress without a terminal: one line per file, then the summary
     assert!(err.contains(&format!("batch: ok {}", lib.join("good.bvh").display())), "{err}");
     let last = err.lines().last().unwrap();

@@ -169,7 +169,7 @@ fn bad_input_files_exit_1_and_success_exits_0() {
         (vec!["inspect".into(), sample("xia_angry_13_000.bvh")], 0),
         (vec!["convert".into(), sample("xia_angry_13_000.bvh"), "-o".into(), out.clone()], 0),
         (vec!["segment".into(), sample("xia_angry_13_000.bvh"), "--segments".into(), "3".into()], 0),
-        (vec!["segment".into(), sample("xia_angry_13_000.bvh"), "--max-error".into(), "0".into()], 0),
+        (vec!["segment".into(), sample("xia_angry_13_000.bvh"), "--max-error".into(), "0.5".into()], 0),
     ];
     for (args, code) in cases {
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();

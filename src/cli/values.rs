@@ -173,7 +173,7 @@ mod tests {
     #[test]
     fn every_scheduler_gives_its_shard() {
         let slurm = [
-            ("SLURM_ARRAY_TASK_ID", "7"),
+            ("SLURM_ARRAY_TASK_ID", "9"),
             ("SLURM_ARRAY_TASK_MIN", "1"),
             ("SLURM_ARRAY_TASK_MAX", "13"),
             ("SLURM_ARRAY_TASK_COUNT", "4"),
