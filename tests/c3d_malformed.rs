@@ -202,3 +202,34 @@ mod random {
         }
     }
 }
+
+/// A header whose parameter-section pointer (byte 0) names a block of data: refused with one error naming
+/// the cause, not read as garbage parameters with a string of warnings (issue #14).
+#[test]
+fn a_lost_parameter_section_is_refused_naming_it() {
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/c3dorg-s03_gait-pig.c3d");
+    let mut bytes = std::fs::read(sample).unwrap();
+    assert!(c3d::read(Path::new("pig.c3d"), &bytes).is_ok());
+    bytes[0] ^= 0xff;
+    let e = c3d::read(Path::new("pig.c3d"), &bytes).unwrap_err().to_string();
+    assert!(e.starts_with("pig.c3d: byte 0: the parameter section cannot be found"), "{e}");
+    assert!(!e.contains('\n'), "{e}");
+}
+
+/// Every sample flagged invalid although the coordinates are real (Simi): no motion and a warning naming
+/// the option; with the option, the coordinates are points and a warning says so.
+#[test]
+fn flagged_samples_are_read_only_when_asked() {
+    let Some(d) = data_dir() else { return };
+    let path = d.join("c3dorg-s16_simi_basketball.c3d");
+    let plain = c3d::open(&path).unwrap();
+    let m = plain.markers.as_ref().unwrap();
+    assert!(m.residuals.iter().all(|r| *r < 0.0));
+    assert!(plain.warnings.iter().any(|w| w.contains("--ignore-residual")), "{:?}", plain.warnings);
+    let read = c3d::open_with(&path, &c3d::Options { ignore_residual: true }).unwrap();
+    let m = read.markers.as_ref().unwrap();
+    let valid = m.residuals.iter().filter(|r| **r >= 0.0).count();
+    assert!(valid > m.residuals.len() / 2, "{valid} of {}", m.residuals.len());
+    assert!(m.positions.iter().zip(&m.residuals).all(|(p, r)| *r < 0.0 || p.iter().all(|v| v.is_finite())));
+    assert!(read.warnings.iter().any(|w| w.contains("read as valid points")), "{:?}", read.warnings);
+}
