@@ -152,7 +152,7 @@ fn kill_mid_run(signal: &str) {
     let d = tmp(&format!("kill-{signal}"));
     let lib = d.join("lib");
     std::fs::create_dir_all(&lib).unwrap();
-    let n = 16;
+    let n = 40;
     for k in 0..n {
         std::fs::copy(sample("pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh"), lib.join(format!("take{k:02}.bvh")))
             .unwrap();

@@ -68,6 +68,12 @@ const USAGE: &[(&str, &[&str], &[&str])] = &[
     ("segment", &["--segments", "2", "--penalty", "1"], &["--segments and --penalty"]),
     ("segment", &["--bodies", "plug-in-gait"], &["--bodies plug-in-gait applies to C3D"]),
     ("inspect", &["--fps", "0"], &["--fps", "positive"]),
+    ("signal", &["--segments", "2"], &["is a signal", "--model l2 or --model poly"]),
+    ("signal", &["--model", "newton", "--segments", "2"], &["--model newton is for captures"]),
+    ("signal", &["--model", "l2", "--bodies", "plug-in-gait"], &["--bodies plug-in-gait applies to C3D"]),
+    ("signal", &["--model", "l2", "--rate", "0"], &["--rate", "positive"]),
+    ("episodes", &["--mode", "fast"], &["--mode fast", "classic, bidirectional"]),
+    ("episodes", &["--window", "1"], &["--window", "2 to 32"]),
     ("batch", &["--shard", "0/3"], &["--shard", "1 <= I <= N"]),
     ("batch", &["--shard", "4/3"], &["--shard", "1 <= I <= N"]),
     ("batch", &["--shard", "two"], &["--shard", "auto"]),
@@ -80,8 +86,19 @@ const USAGE: &[(&str, &[&str], &[&str])] = &[
 ];
 
 fn command(sub: &str, out: &std::path::Path, extra: &[&str]) -> Vec<String> {
-    let input = sample("xia_angry_13_000.bvh");
-    let mut v: Vec<String> = vec![sub.into(), input];
+    let mut v: Vec<String> = match sub {
+        "signal" => {
+            let csv = out.join("s.csv");
+            std::fs::write(&csv, "a\n0\n0\n1\n1\n").unwrap();
+            vec!["segment".into(), csv.display().to_string()]
+        }
+        "episodes" => {
+            let text = out.join("t.txt");
+            std::fs::write(&text, "the cat sat on the mat\n").unwrap();
+            vec!["episodes".into(), "--text".into(), text.display().to_string()]
+        }
+        _ => vec![sub.into(), sample("xia_angry_13_000.bvh")],
+    };
     match sub {
         "convert" => v.extend(["-o".into(), out.join("out.glb").display().to_string()]),
         "batch" => v.extend(["-o".into(), out.join("batch").display().to_string()]),
@@ -166,6 +183,16 @@ fn bad_input_files_exit_1_and_success_exits_0() {
             ],
             1,
         ),
+        // refused by the writer: one line, without the reader's warnings that came before
+        (
+            vec![
+                "convert".into(),
+                sample("c3dorg-s03_gait-pig.c3d"),
+                "-o".into(),
+                d.join("x.bvh").display().to_string(),
+            ],
+            1,
+        ),
         (vec!["inspect".into(), sample("xia_angry_13_000.bvh")], 0),
         (vec!["convert".into(), sample("xia_angry_13_000.bvh"), "-o".into(), out.clone()], 0),
         (vec!["segment".into(), sample("xia_angry_13_000.bvh"), "--segments".into(), "3".into()], 0),
@@ -179,7 +206,7 @@ fn bad_input_files_exit_1_and_success_exits_0() {
         if code == 1 {
             assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
             // the one line names the bad file
-            let bad = ["garbage.c3d", "missing.bvh", "bodies.json"];
+            let bad = ["garbage.c3d", "missing.bvh", "bodies.json", "x.bvh"];
             let named = bad.iter().find(|b| args.iter().any(|a| a.ends_with(*b))).unwrap();
             assert!(err.contains(named), "{args:?}: {err}");
         }

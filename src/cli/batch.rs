@@ -262,14 +262,15 @@ fn convert_one(
                 if n == 1 { "" } else { "s" }
             );
         }
-        for w in &report.warnings {
-            bar.suspend(|| eprintln!("mocapseg: warning: {w}"));
-        }
         if let Some(dir) = out.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
         }
         mocapseg::write::write_any(&take, out, &write_options)?;
         report.output = Some(out.clone());
+        // printed once written: a failure is its one line (the manifest keeps the warnings either way)
+        for w in &report.warnings {
+            bar.suspend(|| eprintln!("mocapseg: warning: {w}"));
+        }
         Ok((status, reason))
     })();
     match result {

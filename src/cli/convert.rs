@@ -12,12 +12,13 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     let take = args.read.load(&args.input)?;
     args.read.check_format(&args.input, take.source.format)?;
     args.analysis.check_format(&args.input, take.source.format)?;
-    print_warnings(&take, &args.input);
     let (options, notes) = annotate(&take, &args.input, analysis.as_ref())?;
+    mocapseg::write::write_any(&take, &args.output, &options)?;
+    // printed once the output is written: a refusal is its one line, without the warnings that led to it
+    print_warnings(&take, &args.input);
     for n in &notes {
         eprintln!("mocapseg: warning: {n}");
     }
-    mocapseg::write::write_any(&take, &args.output, &options)?;
     Ok(ExitCode::SUCCESS)
 }
 

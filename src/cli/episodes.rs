@@ -23,8 +23,8 @@ pub fn run(args: &EpisodesArgs) -> anyhow::Result<ExitCode> {
         voting.threshold = t;
     }
     if let Some(m) = &args.mode {
-        voting.mode = Mode::parse(m).with_context(|| {
-            format!("--mode {m}: expected classic, bidirectional, bootstrap or bootstrap-mdl")
+        voting.mode = Mode::parse(m).ok_or_else(|| {
+            super::usage(format!("--mode {m}: expected classic, bidirectional, bootstrap or bootstrap-mdl"))
         })?;
     }
     let options = TextRunOptions {

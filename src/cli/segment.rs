@@ -20,6 +20,7 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
     args.read.check()?;
     let options = args.analysis.options(true)?.context("no analysis asked")?;
     let (annotation, timings) = if is_signal(&args.input) {
+        args.analysis.check_signal(&args.input)?;
         let signal = mocapseg::segment::signal_io::read_signal(&args.input)?;
         let rate = args.analysis.rate.unwrap_or(1.0);
         analysis::analyse_signal(&signal, rate, &options)?
@@ -27,8 +28,10 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
         let take = args.read.load(&args.input)?;
         args.read.check_format(&args.input, take.source.format)?;
         args.analysis.check_format(&args.input, take.source.format)?;
+        // printed once the analysis succeeded: a refusal is its one line
+        let done = analysis::analyse_take(&take, &options)?;
         print_warnings(&take, &args.input);
-        analysis::analyse_take(&take, &options)?
+        done
     };
     if args.json {
         super::emit(&serde_json::to_string_pretty(&annotation)?)?;
@@ -211,6 +214,23 @@ impl AnalysisArgs {
             episodes,
             whole_body,
         }))
+    }
+
+    /// Options that do not apply to a CSV/NPY signal: a usage error (exit 2).
+    pub fn check_signal(&self, path: &Path) -> anyhow::Result<()> {
+        let p = path.display();
+        if let Some(m) = self.model.as_deref().filter(|m| !matches!(*m, "l2" | "poly")) {
+            return Err(usage(format!(
+                "--model {m} is for captures; {p} is a signal, which takes l2 or poly"
+            )));
+        }
+        if self.model.is_none() {
+            return Err(usage(format!("{p} is a signal: give --model l2 or --model poly")));
+        }
+        if let Some(b) = &self.bodies {
+            return Err(usage(format!("--bodies {b} applies to C3D markers; {p} is a signal")));
+        }
+        Ok(())
     }
 
     /// Options that do not apply to this file's format: a usage error (exit 2), never silently ignored.
