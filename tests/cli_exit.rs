@@ -83,6 +83,7 @@ const USAGE: &[(&str, &[&str], &[&str])] = &[
     ("batch", &["--shard-count", "4"], &["--shard-count applies to --shard auto"]),
     ("batch", &["--shard", "1/2", "--shard-count", "4"], &["--shard-count applies to --shard auto"]),
     ("batch", &["--segments", "5", "--max-error", "0.1"], &["--segments and --max-error"]),
+    ("batch", &["--model", "poly"], &["--model poly is for CSV/NPY signals"]),
 ];
 
 fn command(sub: &str, out: &std::path::Path, extra: &[&str]) -> Vec<String> {

@@ -92,6 +92,11 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     if args.analysis.rate.is_some() {
         return Err(usage("--rate applies to CSV/NPY signals; batch reads captures, which state their rate"));
     }
+    if let Some(m @ ("l2" | "poly")) = args.analysis.model.as_deref() {
+        return Err(usage(format!(
+            "--model {m} is for CSV/NPY signals; batch reads captures (newton or linear)"
+        )));
+    }
     if args.shard_count.is_some() && args.shard != Some(Shard::Auto) {
         return Err(usage("--shard-count applies to --shard auto"));
     }

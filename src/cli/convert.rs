@@ -31,10 +31,13 @@ pub fn annotate(
 ) -> anyhow::Result<(mocapseg::write::WriteOptions, Vec<String>)> {
     let mut options = mocapseg::write::WriteOptions::default();
     let mut notes = Vec::new();
-    let nothing = take.frames == 0
-        || mocapseg::analysis::take_bodies(take, &mocapseg::analysis::BodySource::Auto).is_empty();
+    // (building the bodies costs as much as reading: only when an analysis is asked)
+    let nothing = || {
+        take.frames == 0
+            || mocapseg::analysis::take_bodies(take, &mocapseg::analysis::BodySource::Auto).is_empty()
+    };
     match analysis {
-        Some(_) if nothing => notes.push(format!(
+        Some(_) if nothing() => notes.push(format!(
             "{}: no rigid body to segment (no skeleton, no markers, or no frames): written without annotation",
             input.display()
         )),

@@ -878,6 +878,7 @@ impl GltfDocument {
         if frames > 0 {
             // Rotations of every joint, contiguous in time per joint.
             let start = self.begin_view();
+            self.bin.reserve(joints.len() * frames * 16);
             for j in 0..joints.len() {
                 let mut previous: Option<[f64; 4]> = None;
                 for f in 0..frames {
@@ -910,6 +911,7 @@ impl GltfDocument {
             // Translations of the joints whose translation changes.
             if animated.iter().any(|&a| a) {
                 let start = self.begin_view();
+                self.bin.reserve(animated.iter().filter(|&&a| a).count() * frames * 12);
                 let mut offsets = Vec::new();
                 for j in (0..joints.len()).filter(|&j| animated[j]) {
                     offsets.push((j, (self.bin.len() - start) as u64));
