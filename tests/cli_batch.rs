@@ -264,13 +264,14 @@ fn statuses_say_what_became_of_each_file_and_strict_fails_them() {
     // a truncated input: partial, with the warning's text
     let cut = &r["cut.c3d"];
     assert_eq!(cut["status"], "partial", "{cut}");
-    assert_eq!(cut["ok"], false);
+    assert_eq!(cut["ok"], true, "written: ok means an output exists, status says how good it is");
     let w: Vec<&str> = cut["warnings"].as_array().unwrap().iter().map(|w| w.as_str().unwrap()).collect();
     assert!(w.iter().any(|w| w.contains("cut.c3d") && w.contains("51 of 142 frames")), "{w:?}");
     assert!(whole_glb(&out.join("cut.glb")));
     // a header that points at no parameter section: refused in one line naming the cause
     let f = &r["flipped.c3d"];
     assert_eq!(f["status"], "failed");
+    assert_eq!(f["ok"], false);
     assert!(f["message"].as_str().unwrap().contains("parameter section cannot be found"), "{f}");
     let lines: Vec<&str> = err.lines().filter(|l| l.contains("flipped.c3d")).collect();
     assert_eq!(lines.len(), 1, "{err}");

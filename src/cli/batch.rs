@@ -71,7 +71,8 @@ struct FileReport {
     input: PathBuf,
     output: Option<PathBuf>,
     status: Status,
-    /// True when the output is written and whole: status `ok`, or `skipped` after an `ok`.
+    /// True when an output was written (status `ok`, `partial` or `empty`; `skipped` after one of them):
+    /// what scripts that read the outputs select on. `status` says how good it is.
     ok: bool,
     /// Why a file failed, is partial, empty or skipped.
     message: Option<String>,
@@ -281,7 +282,7 @@ fn convert_one(
     match result {
         Ok((status, reason)) => {
             report.status = status;
-            report.ok = status == Status::Ok;
+            report.ok = true;
             report.message = reason;
         }
         Err(e) => report.message = Some(e.to_string()),
