@@ -31,22 +31,19 @@ pub fn annotate(
 ) -> anyhow::Result<(mocapseg::write::WriteOptions, Vec<String>)> {
     let mut options = mocapseg::write::WriteOptions::default();
     let mut notes = Vec::new();
-    // (building the bodies costs as much as reading: only when an analysis is asked)
-    let nothing = || {
-        take.frames == 0
-            || mocapseg::analysis::take_bodies(take, &mocapseg::analysis::BodySource::Auto).is_empty()
-    };
-    match analysis {
-        Some(_) if nothing() => notes.push(format!(
-            "{}: no rigid body to segment (no skeleton, no markers, or no frames): written without annotation",
-            input.display()
-        )),
-        Some(analysis) => {
-            let annotation = mocapseg::analysis::analyse_take(take, analysis)?.0;
-            notes.extend(annotation.warnings.iter().map(|w| format!("{}: {}", input.display(), w.message)));
-            options.annotation = Some(annotation);
+    if let Some(analysis) = analysis {
+        match mocapseg::analysis::analyse_take(take, analysis) {
+            Ok((annotation, _)) => {
+                notes.extend(
+                    annotation.warnings.iter().map(|w| format!("{}: {}", input.display(), w.message)),
+                );
+                options.annotation = Some(annotation);
+            }
+            Err(mocapseg::Error::NothingToSegment(why)) => {
+                notes.push(format!("{why}: written without annotation"))
+            }
+            Err(e) => return Err(e.into()),
         }
-        None => {}
     }
     Ok((options, notes))
 }

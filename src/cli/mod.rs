@@ -391,6 +391,14 @@ pub fn path_warnings(take: &mocapseg::Take, path: &std::path::Path) -> Vec<Strin
     take.warnings.iter().map(|w| format!("{}: {w}", path.display())).collect()
 }
 
+/// Prints the analysis's warnings (bodies it could not build, model, or fit under the bound asked), one
+/// line each, on stderr, naming the file by the path the user gave.
+pub fn print_analysis_warnings(path: &std::path::Path, annotation: &mocapseg::annotation::Annotation) {
+    for w in &annotation.warnings {
+        eprintln!("mocapseg: warning: {}: {}", path.display(), w.message);
+    }
+}
+
 /// Prints `text` and a newline on stdout. A closed pipe (`mocapseg … | head`) ends the output quietly
 /// instead of panicking as `println!` does.
 pub fn emit(text: &str) -> anyhow::Result<()> {

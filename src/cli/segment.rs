@@ -28,10 +28,20 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
         let take = args.read.load(&args.input)?;
         args.read.check_format(&args.input, take.source.format)?;
         args.analysis.check_format(&args.input, take.source.format)?;
-        // printed once the analysis succeeded: a refusal is its one line
-        let done = analysis::analyse_take(&take, &options)?;
-        print_warnings(&take, &args.input);
-        done
+        // warnings printed once the analysis is done: a refusal is its one line
+        match analysis::analyse_take(&take, &options) {
+            Ok((annotation, timings)) => {
+                print_warnings(&take, &args.input);
+                super::print_analysis_warnings(&args.input, &annotation);
+                (annotation, timings)
+            }
+            Err(mocapseg::Error::NothingToSegment(why)) => {
+                print_warnings(&take, &args.input);
+                eprintln!("mocapseg: warning: {why}");
+                (analysis::nothing_to_segment(&take, &options, &why)?, Vec::new())
+            }
+            Err(e) => return Err(e.into()),
+        }
     };
     if args.json {
         super::emit(&serde_json::to_string_pretty(&annotation)?)?;
@@ -210,6 +220,7 @@ impl AnalysisArgs {
             only: self.body.clone(),
             exclude: self.exclude_body.clone(),
             strict: self.strict,
+            solver_is_default: given.is_empty(),
             primitives,
             episodes,
             whole_body,
