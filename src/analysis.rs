@@ -190,6 +190,8 @@ struct BodyResult {
     markers: Vec<String>,
     frame: String,
     bound: Option<(f64, String)>,
+    /// The markers of the per-marker parameters (see [`param_map`]).
+    fitted: Vec<String>,
 }
 
 /// Analyses a take: every body segmented (in parallel), then primitives and episodes as asked.
@@ -345,7 +347,7 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         Solver::K(k) => format!("--segments {k}"),
         Solver::Penalised(p) => format!("--penalty {p}"),
     };
-    for ((b, _), (r, secs)) in bodies.iter().zip(results) {
+    for ((b, t), (r, secs)) in bodies.iter().zip(results) {
         let (first, again) =
             r.map_err(|e| Error::Invalid(format!("{}: body {}: {e}", take.source.file_name, b.name)))?;
         let (seg, bound) = match (first, again) {
@@ -380,7 +382,16 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
             }
         };
         timings.push(Timing { body: b.name.clone(), seconds: secs });
-        done.push(BodyResult { seg, markers: b.marker_names.clone(), frame: b.frame.clone(), bound });
+        // The markers the per-marker parameters belong to, in order: newton fits the moving ones.
+        let fitted = match model_of(b) {
+            Model::Linear => b.marker_names.clone(),
+            Model::Translation => Vec::new(),
+            _ => segment::newton::moving(t)
+                .into_iter()
+                .filter_map(|i| b.marker_names.get(i).cloned())
+                .collect(),
+        };
+        done.push(BodyResult { seg, markers: b.marker_names.clone(), frame: b.frame.clone(), bound, fitted });
     }
     if done.is_empty() {
         let why: Vec<&str> = warnings.iter().rev().map(|w| w.message.as_str()).take(2).collect();
@@ -401,6 +412,13 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         }
     }
     annotation.warnings = warnings;
+    // Parameters by name, per fitted marker where the model has per-marker parameters.
+    for (body, d) in annotation.bodies.iter_mut().zip(&done) {
+        let model = if d.seg.model == "translation" { ModelChoice::Translation } else { options.model };
+        for (a, g) in body.segments.iter_mut().zip(&d.seg.segments) {
+            a.params = param_map(model, &g.params, &d.fitted);
+        }
+    }
     Ok((annotation, timings))
 }
 
@@ -650,7 +668,7 @@ fn annotate(
                     end_time: seconds(g.end),
                     error: g.error,
                     error_linf: g.error_linf,
-                    params: param_map(body_model, &g.params),
+                    params: param_map(body_model, &g.params, &[]),
                     symbol: None,
                     label: None,
                 })
@@ -757,21 +775,35 @@ fn fit_quantizer(q: &Quantizer, dims: usize) -> Quantizer {
     }
 }
 
-/// Named model parameters: newton's first five have names, the rest (per marker θ₀ and radius) are
-/// numbered; other models number theirs.
-fn param_map(model: ModelChoice, params: &[f64]) -> std::collections::BTreeMap<String, f64> {
-    let named: &[&str] = match model {
-        ModelChoice::Newton | ModelChoice::NewtonDirect => &["omega", "tau", "axis_x", "axis_y", "axis_z"],
-        ModelChoice::Translation => &["vx", "vy", "vz", "ax", "ay", "az"],
-        _ => &[],
+/// A segment's parameters by name. newton: `omega`, `tau`, `axis_x/y/z`, then per fitted (moving) marker
+/// `<marker>.theta0` (rad, the angle at the segment's start) and `<marker>.radius` (m); linear: per marker
+/// `<marker>.vx/.vy/.vz` (m/frame). `markers` names the per-marker blocks in order; where it does not
+/// match the parameters (signals), the rest are `p000`, `p001`, ...
+fn param_map(
+    model: ModelChoice,
+    params: &[f64],
+    markers: &[String],
+) -> std::collections::BTreeMap<String, f64> {
+    let (shared, per): (&[&str], &[&str]) = match model {
+        ModelChoice::Newton | ModelChoice::NewtonDirect => {
+            (&["omega", "tau", "axis_x", "axis_y", "axis_z"], &["theta0", "radius"])
+        }
+        ModelChoice::Linear => (&[], &["vx", "vy", "vz"]),
+        ModelChoice::Translation => (&["vx", "vy", "vz", "ax", "ay", "az"], &[]),
+        _ => (&[], &[]),
     };
+    let by_marker = !per.is_empty() && params.len() == shared.len() + per.len() * markers.len();
     params
         .iter()
         .enumerate()
         .filter(|(_, v)| v.is_finite())
-        .map(|(i, &v)| match named.get(i) {
+        .map(|(i, &v)| match shared.get(i) {
             Some(n) => ((*n).to_string(), v),
-            None => (format!("p{:03}", i - named.len()), v),
+            None if by_marker => {
+                let k = i - shared.len();
+                (format!("{}.{}", markers[k / per.len()], per[k % per.len()]), v)
+            }
+            None => (format!("p{:03}", i - shared.len()), v),
         })
         .collect()
 }

@@ -1,36 +1,49 @@
 //! `mocapseg convert`: read one file, write it in the format OUTPUT's extension names.
 
+use std::path::Path;
 use std::process::ExitCode;
 
 use super::{ConvertArgs, print_warnings};
 
 pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
+    args.read.check()?;
+    let analysis = args.analysis.options(false)?;
     mocapseg::write::check_not_input(&args.input, &args.output)?;
     let take = args.read.load(&args.input)?;
-    print_warnings(&take);
-    write_take(&take, &args.output, args.analysis.options(false)?.as_ref())?;
+    args.read.check_format(&args.input, take.source.format)?;
+    args.analysis.check_format(&args.input, take.source.format)?;
+    let (options, notes) = annotate(&take, &args.input, analysis.as_ref())?;
+    mocapseg::write::write_any(&take, &args.output, &options)?;
+    // printed once the output is written: a refusal is its one line, without the warnings that led to it
+    print_warnings(&take, &args.input);
+    for n in &notes {
+        eprintln!("mocapseg: warning: {n}");
+    }
     Ok(ExitCode::SUCCESS)
 }
 
-/// Writes a take, with the analysis's annotation when one is asked (shared by `convert` and `batch`).
-pub fn write_take(
+/// The write options for a take, with the analysis's annotation when one is asked (shared by `convert`
+/// and `batch`), and the warnings of the analysis, each naming `input`.
+pub fn annotate(
     take: &mocapseg::Take,
-    output: &std::path::Path,
+    input: &Path,
     analysis: Option<&mocapseg::analysis::Options>,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<(mocapseg::write::WriteOptions, Vec<String>)> {
     let mut options = mocapseg::write::WriteOptions::default();
+    let mut notes = Vec::new();
     if let Some(analysis) = analysis {
         match mocapseg::analysis::analyse_take(take, analysis) {
             Ok((annotation, _)) => {
-                super::print_analysis_warnings(take, &annotation);
+                notes.extend(
+                    annotation.warnings.iter().map(|w| format!("{}: {}", input.display(), w.message)),
+                );
                 options.annotation = Some(annotation);
             }
             Err(mocapseg::Error::NothingToSegment(why)) => {
-                eprintln!("mocapseg: warning: {why}: written without annotation")
+                notes.push(format!("{why}: written without annotation"))
             }
             Err(e) => return Err(e.into()),
         }
     }
-    mocapseg::write::write_any(take, output, &options)?;
-    Ok(())
+    Ok((options, notes))
 }

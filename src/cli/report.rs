@@ -33,8 +33,9 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let options = report_options(&args.analysis, !args.no_episodes)?;
     let t0 = Instant::now();
     let take = args.read.load(&args.input)?;
-    print_warnings(&take);
+    print_warnings(&take, &args.input);
     let made = make(&take, &options)?;
+    super::print_analysis_warnings(&args.input, &made.annotation);
     mocapseg::write::atomic_write(&args.output, made.html.as_bytes())?;
     if let Some(svg) = &args.svg {
         report::write_svg(svg, &take, &made.annotation)?;

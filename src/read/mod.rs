@@ -22,12 +22,20 @@ pub struct ReadOptions {
     pub bvh_unit: Option<String>,
     /// The ASF skeleton of an AMC motion; `None` looks beside the AMC ([`acclaim::asf_beside`]).
     pub asf: Option<std::path::PathBuf>,
+    /// C3D: read samples flagged invalid as valid points (see [`c3d::Options::ignore_residual`]).
+    pub c3d_ignore_residual: bool,
+}
+
+impl ReadOptions {
+    fn c3d(&self) -> c3d::Options {
+        c3d::Options { ignore_residual: self.c3d_ignore_residual }
+    }
 }
 
 /// Reads a capture (C3D, BVH, TRC, ASF/AMC) into a Take.
 pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
     if sniff_file(path)? == Some(Format::C3d) {
-        return c3d::open(path); // streams the data: peak memory near the Take's size
+        return c3d::open_with(path, &options.c3d()); // streams the data: peak memory near the Take's size
     }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     read_bytes(path, &bytes, options)
@@ -38,7 +46,7 @@ pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
 pub fn read_bytes(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Take> {
     match detect(path, bytes) {
         Some(Format::Bvh) => bvh::read(path, bytes, options),
-        Some(Format::C3d) => c3d::read(path, bytes),
+        Some(Format::C3d) => c3d::read_with(path, bytes, &options.c3d()),
         Some(Format::Trc) => trc::read(path, bytes),
         Some(Format::Acclaim) => read_acclaim(path, bytes, options),
         _ => Err(Error::Unsupported {

@@ -12,8 +12,8 @@ use crate::{Error, Result};
 pub mod bvh;
 pub mod c3d;
 pub mod gltf;
-pub mod trc;
 pub mod report;
+pub mod trc;
 pub mod usd;
 pub mod usd_annotation;
 
