@@ -1,15 +1,21 @@
 //! Writes an annotated GLB of a real capture and the EXPECT JSON that `scripts/test_blender.py` checks it
 //! against (format in that script's header), for `scripts/check_blender.sh`.
 //!
-//! Usage: cargo run --release --example blender_expect IN.{bvh,c3d} OUT.glb OUT.expect.json
+//! Usage: cargo run --release --example blender_expect IN.{bvh,c3d} OUT.glb OUT.expect.json [OUT.usda]
+//! (with OUT.usda, the same annotated take as USD too; the EXPECT file serves both)
 //!
 //! The annotation is the real analysis (`analysis::analyse_take`: newton, K = 6 per body, a codebook of 8
 //! primitives, Voting Experts episodes; Plug-in Gait bodies for a C3D). What Blender must show is
 //! worked out here from the Take and the annotation by the naming rules `GltfDocument::annotate`
-//! documents, not read back from the file: the action names (take, then one per episode occurrence), the
-//! timeline markers (one per whole-body interval start, one per event), the strips, the skin's joint
-//! count, one bone's world position by the Take's own forward kinematics (BVH) or a few markers' positions
-//! and visibility (C3D), each at three frames.
+//! documents, not read back from the file: the action names (take, then one per activity and episode
+//! occurrence), the timeline markers (one per activity start and per episode start, with their kind, and
+//! one per event), the pose markers (every body's segment starts, on the action of its bone or of its
+//! markers' objects), the strips, the skin's joint count, one bone's world position by the Take's own
+//! forward kinematics (BVH) or a few markers' positions and visibility (C3D), each at three frames.
+//!
+//! The analysis finds no activities yet where the activity detection is not there; then two made-up
+//! ones, the halves of the take ("test activity A", "test activity B"), are added to the annotation
+//! before it is written, so that the activity clips and markers are exercised either way.
 
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
@@ -22,8 +28,10 @@ use mocapseg::analysis;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [input, glb, expect_path] = args.as_slice() else {
-        anyhow::bail!("usage: blender_expect IN.{{bvh,c3d}} OUT.glb OUT.expect.json");
+    let (input, glb, expect_path, usda) = match args.as_slice() {
+        [i, g, e] => (i, g, e, None),
+        [i, g, e, u] => (i, g, e, Some(u)),
+        _ => anyhow::bail!("usage: blender_expect IN.{{bvh,c3d}} OUT.glb OUT.expect.json [OUT.usda]"),
     };
     let take = open(Path::new(input), &ReadOptions::default())?;
     // The real analysis, as `mocapseg convert --segments 6 --episodes` runs it (Plug-in Gait bodies for C3D).
@@ -44,8 +52,34 @@ fn main() -> anyhow::Result<()> {
         episodes: Some(mocapseg::understand::episodes::VotingExperts::default()),
         whole_body: analysis::WholeBodyEpisodes::default(),
     };
-    let annotation = analysis::analyse_take(&take, &options)?.0;
+    let mut annotation = analysis::analyse_take(&take, &options)?.0;
+    if let Some(w) = annotation.whole_body.as_mut().filter(|w| w.activities.is_empty()) {
+        let half = take.frames / 2;
+        for (id, (start, end)) in [(0, half), (half, take.frames)].into_iter().enumerate() {
+            if start < end {
+                w.activities.push(mocapseg::annotation::ActivityAnnotation {
+                    id: id as u32,
+                    start,
+                    end,
+                    start_time: start as f64 / take.frame_rate,
+                    end_time: end as f64 / take.frame_rate,
+                    label: format!("test activity {}", ["A", "B"][id]),
+                    episodes: w
+                        .episodes
+                        .iter()
+                        .filter(|e| start <= e.start && e.start < end)
+                        .map(|e| e.id)
+                        .collect(),
+                });
+            }
+        }
+    }
     write_annotated(&take, Some(&annotation), Path::new(glb), &GltfOptions::default())?;
+    if let Some(usda) = usda {
+        let options =
+            mocapseg::write::WriteOptions { annotation: Some(annotation.clone()), ..Default::default() };
+        mocapseg::write::write_any(&take, Path::new(usda), &options)?;
+    }
 
     let rate = take.frame_rate;
     let frames = take.frames;
@@ -53,25 +87,59 @@ fn main() -> anyhow::Result<()> {
     let whole = annotation.whole_body.as_ref().ok_or_else(|| anyhow::anyhow!("no whole-body sequence"))?;
     let stem = Path::new(input).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
 
-    // Actions and strips: one clip per episode occurrence, a repeated name numbered from #2.
+    // Actions and strips: one clip per activity, then per episode occurrence, a repeated name numbered
+    // from #2 (the writer cuts names to 63 bytes; these are shorter, which the assert makes sure of).
+    let numbered = |seen: &mut HashMap<String, usize>, base: String| -> String {
+        assert!(base.len() <= 56, "{base}: long enough to be cut");
+        let n = seen.entry(base.clone()).and_modify(|n| *n += 1).or_insert(1);
+        if *n == 1 { base } else { format!("{base} #{n}") }
+    };
     let mut actions = vec![stem.clone()];
     let mut strips = Vec::new();
-    let mut seen: HashMap<String, usize> = HashMap::new();
+    let mut seen: HashMap<String, usize> = HashMap::from([(stem.clone(), 1)]);
+    let mut markers = Vec::new();
+    let mut marker_seen = HashMap::new();
+    for a in &whole.activities {
+        let name = numbered(&mut seen, format!("{}:{}", a.id, a.label));
+        strips.push(json!({"name": name, "frame_start": a.start, "frame_end": a.end - 1}));
+        actions.push(name);
+        let marker = numbered(&mut marker_seen, format!("{}:{}", a.id, a.label));
+        markers.push(json!({"name": marker, "frame": a.start, "kind": "activity"}));
+    }
     for e in &whole.episodes {
-        let base = format!("{}:{}", e.id, e.label);
-        let n = seen.entry(base.clone()).and_modify(|n| *n += 1).or_insert(1);
-        let name = if *n == 1 { base } else { format!("{base} #{n}") };
+        let name = numbered(&mut seen, format!("{}:{}", e.id, e.label));
         strips.push(json!({"name": name, "frame_start": e.start, "frame_end": e.end - 1}));
         actions.push(name);
+        let marker = numbered(&mut marker_seen, format!("{}:{}", e.id, e.label));
+        markers.push(json!({"name": marker, "frame": e.start, "kind": "episode"}));
     }
-    // Markers: whole-body interval starts, then events shifted onto the animation's clock.
-    let mut markers = Vec::new();
-    let mut names = HashSet::new();
-    for (k, (&[start, _], symbol)) in whole.intervals.iter().zip(&whole.symbols).enumerate() {
-        let name = format!("seg {k} {}", whole.labels[symbol]);
-        assert!(names.insert(name.clone()));
-        markers.push(json!({"name": name, "frame": start}));
+    // Pose markers: every body's segment starts, `<k> <label>` (the body's name in front when the label
+    // lacks it), on its bone's action (BVH) or on each of its markers' objects' actions (marker sets).
+    let mut pose_markers = Vec::new();
+    for body in &annotation.bodies {
+        let owners: Vec<String> = match &take.skeleton {
+            Some(s) if s.joints.iter().any(|j| j.name == body.name) => vec![body.name.clone()],
+            Some(_) => Vec::new(),
+            None => body
+                .markers
+                .iter()
+                .filter(|m| take.markers.as_ref().is_some_and(|t| t.labels.contains(m)))
+                .cloned()
+                .collect(),
+        };
+        let mut body_seen = HashMap::new();
+        for (k, g) in body.segments.iter().enumerate() {
+            let label = g.label.clone().or_else(|| g.symbol.map(|s| format!("s{s}"))).unwrap_or_default();
+            let name = format!("{k} {label}");
+            let name = numbered(&mut body_seen, name.trim_end().to_string());
+            let name = if name.contains(&body.name) { name } else { format!("{} {name}", body.name) };
+            for owner in &owners {
+                pose_markers.push(json!({"owner": owner, "name": name, "frame": g.start}));
+            }
+        }
     }
+    let mut names: HashSet<String> =
+        markers.iter().filter_map(|m| m["name"].as_str().map(String::from)).collect();
     let mut events: Vec<_> = take.events.iter().collect();
     events.sort_by(|a, b| a.time.total_cmp(&b.time));
     let mut counts: HashMap<(&str, &str), usize> = HashMap::new();
@@ -80,7 +148,7 @@ fn main() -> anyhow::Result<()> {
         let name = format!("{} {} {n}", e.context, e.label);
         assert!(names.insert(name.clone()), "event name {name} repeats");
         let seconds = e.time - (take.first_frame - 1) as f64 / rate;
-        markers.push(json!({"name": name, "frame": round(seconds)}));
+        markers.push(json!({"name": name, "frame": round(seconds), "kind": "event"}));
     }
 
     // Three frames: inside the first episode, inside the second, the last frame.
@@ -126,6 +194,7 @@ fn main() -> anyhow::Result<()> {
         "objects": objects,
         "actions": actions,
         "markers": markers,
+        "pose_markers": pose_markers,
         "strips": strips,
         "positions": positions,
         "tolerance_m": 1e-4,

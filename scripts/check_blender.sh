@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Real Blender on mocapseg's own output: builds examples/blender_expect.rs (release), writes an annotated
-# GLB and its EXPECT JSON for a BVH and a C3D sample shipped in samples/, and imports both into Blender
-# (bpy, .venv-blender from `scripts/setup.sh --blender`) with scripts/test_blender.py, which checks bone
-# count, actions, timeline markers, episode strips and world positions against the EXPECT files.
+# GLB (and the same take as .usda) with its EXPECT JSON for a BVH and a C3D sample shipped in samples/,
+# and imports them into Blender (bpy, .venv-blender from `scripts/setup.sh --blender`) with
+# scripts/test_blender.py, which checks the scene rate (the BVH is 120.0048 Hz: fps 120), bone count,
+# actions, timeline markers (activities, events, episodes as an option), pose markers (segment boundaries
+# on each body's action), activity and episode strips and world positions against the EXPECT files.
 # Prints test_blender.py's report and a last line with the check's total time; exits non-zero on failure.
 #   usage: scripts/check_blender.sh [OUT_DIR]   (default: a temporary directory, removed afterwards)
 set -euo pipefail
@@ -24,11 +26,12 @@ cargo build --release --quiet --example blender_expect
 pairs=()
 for input in samples/xia_angry_13_000.bvh samples/c3dorg-s03_gait-pig.c3d; do
   stem=$(basename "${input%.*}")
-  target/release/examples/blender_expect "$input" "$out/$stem.glb" "$out/$stem.expect.json" 2>/dev/null
-  pairs+=("$out/$stem.glb" "$out/$stem.expect.json")
+  target/release/examples/blender_expect "$input" "$out/$stem.glb" "$out/$stem.expect.json" \
+    "$out/$stem.usda" 2>/dev/null
+  pairs+=("$out/$stem.glb" "$out/$stem.expect.json" "$out/$stem.usda" "$out/$stem.expect.json")
 done
 status=0
 "$py" scripts/test_blender.py --quiet "${pairs[@]}" || status=$?
-printf 'check_blender: %s in %d s (build, 2 exports, Blender imports and checks)\n' \
+printf 'check_blender: %s in %d s (build, 2 takes as GLB and USD, Blender imports and checks)\n' \
   "$([ "$status" = 0 ] && echo OK || echo FAILED)" "$((SECONDS - start))"
 exit "$status"

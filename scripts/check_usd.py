@@ -31,7 +31,9 @@ With --expect-annotation FILE (one per .usda, in order), the annotation document
   - a body on a Points prim has a UsdCollectionAPI:<id> that includes the prim, and
     mocapseg:<id>:markerIds are the ids of the markers whose labels the body lists;
   - the whole-body sequence, when present, the same way as mocapseg:wholeBody:* on the default prim (and
-    no such attributes when absent).
+    no such attributes when absent); with activities, int mocapseg:wholeBody:activity read at frame 0, the
+    last frame and every activity's first and last frame (and half a frame before its end) gives the id of
+    the activity covering the frame (-1 outside any); without activities there is no such attribute.
 
 Prints one line per problem and a summary `N files, E errors, W warnings` with the worst round-trip error.
 Exit 0 when clean, 1 on any error or warning, 2 on usage.
@@ -386,6 +388,24 @@ def check_annotation(stage, expected, rep):
             ]
             episodes = [(e["start"], e["end"], e["id"]) for e in seq.get("episodes", [])]
             read += check_steps(rep, "whole body", attrs, frames, ranges, episodes)
+        activity = root.GetAttribute("mocapseg:wholeBody:activity")
+        spans = [(a["start"], a["end"], a["id"]) for a in seq.get("activities", [])]
+        if spans and not (activity and activity.HasAuthoredValue()):
+            rep.error(f"whole body: {root.GetPath()} lacks mocapseg:wholeBody:activity")
+        elif not spans and activity and activity.HasAuthoredValue():
+            rep.error("whole body: mocapseg:wholeBody:activity without activities in the document")
+        elif spans:
+            times = {0.0, float(max(frames - 1, 0))}
+            for start, end, _ in spans:
+                times.update({float(start), float(end - 1), end - 0.5})
+            for t in sorted(times):
+                want_id = covering(spans, max(int(math.floor(t)), 0))
+                want_id = -1 if want_id is None else want_id
+                got = activity.Get(Usd.TimeCode(t))
+                read += 1
+                if got != want_id:
+                    rep.error(f"whole body: mocapseg:wholeBody:activity at {t:g} is {got!r}, expected {want_id}")
+                    break
     elif "wholeBody" in groups:
         rep.error("mocapseg:wholeBody attributes without a whole-body sequence in the document")
     return read

@@ -3,7 +3,7 @@ scripts/blender/mocapseg_import.py and checks the result against EXPECT files wr
 Blender.
 
 Usage (exit status 0 only if every check passed; the last line is a one-line summary with figures):
-  .venv-blender/bin/python scripts/test_blender.py FILE.glb EXPECT.json [FILE.glb EXPECT.json ...]
+  .venv-blender/bin/python scripts/test_blender.py FILE.glb|FILE.usda EXPECT.json [... ...]
   .venv-blender/bin/python scripts/test_blender.py --fixtures
       builds scripts/blender/make_fixtures.py's fixtures in a temporary directory and tests them, then also
       the add-on operator (register, File > Import operator, unregister) and the extension (manifest
@@ -14,7 +14,9 @@ Usage (exit status 0 only if every check passed; the last line is a one-line sum
 EXPECT format (JSON object; "schema": "mocapseg-blender-expect/1"). Frames are the take's frames: 0-based,
 frame f is at t = f / rate seconds on the glTF timeline. (The test maps take frame f to Blender frame f: that
 is where Blender's importer puts t = f / rate once the scene rate is the source's; checking it is the point.)
-  rate         number, Hz: the source frame rate; the scene must end with fps / fps_base == rate (1e-9 rel).
+  rate         number, Hz: the source frame rate; the scene must end with fps == round(rate) and
+               fps / fps_base == rate within 1e-6 (relative; float32's precision, the issue asks 1e-4), as
+               Blender's BVH importer sets them (120.0048 Hz: 120 / 0.99996).
   frame_end    int: the last take frame; the scene's range must be [0, frame_end].
   bones        int: bones of the single armature; 0 means no armature may be created (marker takes).
                Blender makes one bone per skin joint (plus any non-joint node between the armature root
@@ -24,9 +26,16 @@ is where Blender's importer puts t = f / rate once the scene rate is the source'
                import must make one Action for each, named so (Blender appends .001, .002 to a repeated
                name; the check ignores such a suffix. Names are compared cut to Blender's 63 UTF-8 bytes,
                here and for markers and strips).
-  markers      [{"name": str, "frame": int}]: exactly the timeline markers expected (segment boundaries
-               and events), in any order; an event between frames is expected at round(seconds * rate).
-  strips       [{"name": str, "frame_start": int, "frame_end": int}]: one per episode clip; name is the
+  markers      [{"name": str, "frame": int, "kind": str (optional)}]: exactly the timeline markers
+               expected, in any order; an event between frames is expected at round(seconds * rate). A
+               marker of kind "episode" is expected only when the import asks for episode markers: the
+               BLENDER heuristic's import does (--episode-markers), the others do not, so both ways are
+               held to the file.
+  pose_markers [{"owner": str, "name": str, "frame": int}], optional: every body's segment boundaries;
+               owner is a bone (the pose markers are on its armature's take action, which every bone
+               shares) or a marker object (on that object's take action). Each such action must have
+               exactly these pose markers, and the scene timeline none of them.
+  strips       [{"name": str, "frame_start": int, "frame_end": int}]: one per activity and episode clip; name is the
                clip's glTF animation name, frame_start its first frame, frame_end the last frame its keys
                cover (inclusive). Every object that carries the clip (the armature, or each marker object)
                must have exactly these strips on its "mocapseg episodes" track(s) (±1e-3 frame), named
@@ -39,6 +48,9 @@ is where Blender's importer puts t = f / rate once the scene rate is the source'
                Each position is checked twice: with the take's Action active, and with no active Action so
                that only the episode strips play (only where a strip of that object covers the frame).
   tolerance_m  number, optional (default 1e-4): allowed distance, metres.
+A .usda (the same take and annotation, written by mocapseg) is checked against the same EXPECT file for
+what USD carries: rate, range, bones, timeline markers (activities, episodes when asked) and pose markers
+of bones; USD has no clips, so no actions or strips are expected, and positions are not checked.
 Example (scripts/blender/make_fixtures.py writes complete ones):
   {"schema": "mocapseg-blender-expect/1", "rate": 120.0, "frame_end": 239, "bones": 4,
    "actions": ["take", "0:walk", "0:walk", "1:turn"],
@@ -116,19 +128,81 @@ def episode_strips(obj):
     return [s for t in ad.nla_tracks if t.name.startswith(mocapseg_import.EPISODE_TRACK) for s in t.strips]
 
 
+def check_rate(scene, rate, c, tag):
+    got_rate = scene.render.fps / scene.render.fps_base
+    c.check(scene.render.fps == max(1, min(32767, int(math.floor(rate + 0.5))))
+            and abs(got_rate - rate) <= 1e-6 * rate,
+            "%s: scene rate %r (fps %d / %r), expected fps %d and %r" % (
+                tag, got_rate, scene.render.fps, scene.render.fps_base, round(rate), rate))
+
+
+def wanted_markers(expect, episode_markers):
+    return sorted((m["frame"], cut(m["name"])) for m in expect["markers"]
+                  if m.get("kind") != "episode" or episode_markers)
+
+
+def check_pose_markers(expect, r, c, tag):
+    """Every expected pose marker on its owner's take action, and nothing else there."""
+    if "pose_markers" not in expect:
+        return
+    by_action = {}
+    for p in expect["pose_markers"]:
+        obj = None
+        for name in r["armatures"]:
+            if p["owner"] in bpy.data.objects[name].data.bones:
+                obj = bpy.data.objects[name]
+        if obj is None:
+            obj = bpy.data.objects.get(p["owner"])
+        ad = obj.animation_data if obj is not None else None
+        if not c.check(ad is not None and ad.action is not None,
+                       "%s: pose marker owner %r has no action" % (tag, p["owner"])):
+            continue
+        by_action.setdefault(ad.action.name, set()).add((p["frame"], cut(p["name"])))
+    for action_name, want in by_action.items():
+        have = {(m.frame, m.name) for m in bpy.data.actions[action_name].pose_markers}
+        c.check(have == want, "%s: action %r: pose markers %s, expected %s (missing %s, extra %s)"
+                % (tag, action_name, len(have), len(want), sorted(want - have)[:5], sorted(have - want)[:5]))
+    c.check(len(r.get("pose_markers", [])) >= len(expect["pose_markers"]),
+            "%s: %d pose markers reported, expected at least %d"
+            % (tag, len(r.get("pose_markers", [])), len(expect["pose_markers"])))
+    timeline = {m.name for m in bpy.context.scene.timeline_markers}
+    stray = [p["name"] for p in expect["pose_markers"] if cut(p["name"]) in timeline]
+    c.check(not stray, "%s: segment boundaries on the scene timeline: %s" % (tag, stray[:5]))
+
+
+def check_usd_file(usda, expect, c, tag, episode_markers):
+    """A .usda through bpy.ops.wm.usd_import and the script: what USD carries (see the module doc)."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    r = mocapseg_import.import_annotated(usda, episode_markers=episode_markers)
+    scene = bpy.context.scene
+    for w in r["warnings"]:
+        print("%s: warning: %s" % (tag, w))
+    check_rate(scene, expect["rate"], c, tag)
+    c.check((scene.frame_start, scene.frame_end) == (0, expect["frame_end"]),
+            "%s: scene range %d..%d, expected 0..%d"
+            % (tag, scene.frame_start, scene.frame_end, expect["frame_end"]))
+    if expect["bones"]:
+        c.check(len(r["armatures"]) == 1, "%s: %d armatures, expected 1" % (tag, len(r["armatures"])))
+    have = sorted((m.frame, m.name) for m in scene.timeline_markers)
+    want = sorted((m["frame"], cut(m["name"])) for m in expect["markers"]
+                  if m.get("kind") == "activity" or (m.get("kind") == "episode" and episode_markers))
+    c.check(have == want, "%s: markers %s, expected %s" % (tag, have[:6], want[:6]))
+    if expect["bones"]:
+        check_pose_markers(expect, r, c, tag)
+    return 0
+
+
 def check_file(glb, expect, heuristic, c, tag):
     bpy.ops.wm.read_factory_settings(use_empty=True)
-    r = mocapseg_import.import_annotated(glb, bone_heuristic=heuristic)
+    episode_markers = heuristic == "BLENDER"
+    r = mocapseg_import.import_annotated(glb, bone_heuristic=heuristic, episode_markers=episode_markers)
     scene = bpy.context.scene
     tol = expect.get("tolerance_m", 1e-4)
     for w in r["warnings"]:
         print("%s: warning: %s" % (tag, w))
 
     rate = expect["rate"]
-    got_rate = scene.render.fps / scene.render.fps_base
-    c.check(abs(got_rate - rate) <= 1e-9 * rate,
-            "%s: scene rate %r (fps %d / %r), expected %r" % (tag, got_rate, scene.render.fps,
-                                                               scene.render.fps_base, rate))
+    check_rate(scene, rate, c, tag)
     c.check((scene.frame_start, scene.frame_end) == (0, expect["frame_end"]),
             "%s: scene range %d..%d, expected 0..%d"
             % (tag, scene.frame_start, scene.frame_end, expect["frame_end"]))
@@ -157,8 +231,9 @@ def check_file(glb, expect, heuristic, c, tag):
 
     # Timeline markers.
     have = sorted((m.frame, m.name) for m in scene.timeline_markers)
-    want = sorted((m["frame"], cut(m["name"])) for m in expect["markers"])
+    want = wanted_markers(expect, episode_markers)
     c.check(have == want, "%s: markers %s, expected %s" % (tag, have, want))
+    check_pose_markers(expect, r, c, tag)
 
     # Episode strips, on every object that carries episodes.
     carriers = [bpy.data.objects[n] for n in r["objects"] if episode_strips(bpy.data.objects[n])]
@@ -235,15 +310,29 @@ def check_units(c):
     f32 = lambda x: struct.unpack("<f", struct.pack("<f", x))[0]  # noqa: E731
     fr = mocapseg_import.fps_representation
     c.check(fr(120.0) == (120, 1.0), "fps_representation(120) = %s, expected (120, 1.0)" % (fr(120.0),))
-    c.check(fr(120.005) == (24001, 200.0),
-            "fps_representation(120.005) = %s, expected (24001, 200.0)" % (fr(120.005),))
-    c.check(fr(59.94) == (2997, 50.0), "fps_representation(59.94) = %s, expected (2997, 50.0)" % (fr(59.94),))
-    rates = (24.0, 100.0, 1000.0, 250.0, 60000 / 1001, 30000 / 1001, 24000 / 1001, 29.97, 0.5, 100000.0,
-             1 / 0.008333)  # the last: a BVH "Frame Time: 0.008333", 120.0048 Hz
+    # A BVH "Frame Time: 0.008333" (120.0048 Hz) reads as 120 fps, as Blender's BVH importer makes it.
+    fps, base = fr(1 / 0.008333)
+    c.check(fps == 120 and abs(base - 120 * 0.008333) < 1e-7,
+            "fps_representation(120.0048) = %s, expected (120, 0.99996)" % ((fps, base),))
+    c.check(fr(0.5) == (1, 2.0), "fps_representation(0.5) = %s, expected (1, 2.0)" % (fr(0.5),))
+    rates = (24.0, 100.0, 1000.0, 250.0, 60000 / 1001, 30000 / 1001, 24000 / 1001, 29.97, 59.94, 120.005,
+             100000.0, 1 / 0.008333)
     for rate in rates:
         fps, base = fr(rate)
-        c.check(1 <= fps <= 32767 and f32(base) == base and abs(fps / base - rate) <= 1e-12 * rate,
-                "fps_representation(%r) = %s: not an exact Blender rate" % (rate, (fps, base)))
+        c.check(fps == min(32767, round(rate)) and f32(base) == base and abs(fps / base - rate) <= 1e-6 * rate,
+                "fps_representation(%r) = %s: not Blender's BVH-importer rate" % (rate, (fps, base)))
+    c.check(mocapseg_import.pose_marker_name("LeftKnee", "3 LeftKnee swings back") == "3 LeftKnee swings back"
+            and mocapseg_import.pose_marker_name("pelvis", "2 s4") == "pelvis 2 s4",
+            "pose_marker_name: the body's name in front only when the name lacks it")
+    with tempfile.TemporaryDirectory() as tmp:
+        usda = os.path.join(tmp, "t.usda")
+        with open(usda, "w", encoding="utf-8") as fh:
+            fh.write('#usda 1.0\n(\n    customLayerData = {\n        dictionary mocapseg = {\n'
+                     '            string annotation = "{\\"frames\\": 3, \\"s\\": \\"a\\\\\\\\b\\\\nc\\"}"\n'
+                     '        }\n    }\n    timeCodesPerSecond = 120.0048\n)\n\ndef Xform "x"\n{\n}\n')
+        rate, doc = mocapseg_import.read_usda_annotation(usda)
+        c.check(rate == 120.0048 and doc == {"frames": 3, "s": "a\\b\nc"},
+                "read_usda_annotation: %r %r" % (rate, doc))
     anims = {"animations": [{"name": "a"}, {"name": "a"}, {}, {"name": "é" * 40}]}
     names = mocapseg_import.track_names(anims)
     c.check(names == ["a", "a.001", "Anim_2", "é" * 31], "track_names: repeats, unnamed and 63-byte limit")
@@ -350,6 +439,17 @@ def main():
             if expect.get("schema") != "mocapseg-blender-expect/1":
                 c.check(False, "%s: schema %r, expected mocapseg-blender-expect/1"
                         % (ep, expect.get("schema")))
+                continue
+            if glb.lower().endswith(".usda"):
+                for episode_markers in (False, True):
+                    tag = "%s [usd%s]" % (os.path.basename(glb), ", episode markers" if episode_markers else "")
+                    before = c.checks, len(c.failures)
+                    t0 = time.perf_counter()
+                    check_usd_file(glb, expect, c, tag, episode_markers)
+                    timings.append(time.perf_counter() - t0)
+                    if not args.quiet:
+                        print("%s: %d checks, %d failed, %.2f s"
+                              % (tag, c.checks - before[0], len(c.failures) - before[1], timings[-1]))
                 continue
             for h in heuristics:
                 tag = "%s [%s]" % (os.path.basename(glb), h)

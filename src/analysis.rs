@@ -13,7 +13,8 @@ use crate::segment::cost::{Constraints, Cost};
 use crate::segment::signal::{L2, Poly, Signal};
 use crate::segment::{self, Model, Request, Segmentation, Solver};
 use crate::understand::episodes::{self as ve, VotingExperts};
-use crate::understand::primitives::{self, Labeller, NewtonLabeller, Quantizer};
+use crate::understand::primitives::{self, Labeller, Quantizer};
+use crate::understand::vocabulary::{self, RotationLabeller};
 use crate::{Error, Result, Take};
 
 /// The cost model, by its command-line name.
@@ -215,8 +216,59 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         timings.push(Timing { body: b.name.clone(), seconds: secs });
     }
     let markers: Vec<Vec<String>> = bodies.iter().map(|(b, _)| b.marker_names.clone()).collect();
-    let annotation = annotate(take.frame_rate, take.frames, &segs, &markers, options)?;
+    let words =
+        Orientation { left: take_left(take), reach: bodies.iter().map(|(_, t)| mean_position(t)).collect() };
+    let annotation = annotate(take.frame_rate, take.frames, &segs, &markers, &words, options)?;
     Ok((annotation, timings))
+}
+
+/// What the labels' directions need ([`vocabulary`]): the subject's left, and each body's children's mean
+/// position relative to its joint.
+#[derive(Debug, Clone, Default)]
+struct Orientation {
+    left: Option<[f64; 3]>,
+    reach: Vec<Option<[f64; 3]>>,
+}
+
+/// The subject's left from the take's paired names: a skeleton's joints at rest, else the markers at the
+/// first frame where at least half of them are seen.
+fn take_left(take: &Take) -> Option<[f64; 3]> {
+    if let Some(sk) = &take.skeleton {
+        let mut world: Vec<nalgebra::Vector3<f64>> = Vec::with_capacity(sk.joints.len());
+        for j in &sk.joints {
+            let base = j.parent.and_then(|p| world.get(p).copied()).unwrap_or_default();
+            world.push(base + j.offset);
+        }
+        let points: Vec<(&str, [f64; 3])> =
+            sk.joints.iter().zip(&world).map(|(j, p)| (j.name.as_str(), [p.x, p.y, p.z])).collect();
+        return vocabulary::left_from_pairs(&points);
+    }
+    let m = take.markers.as_ref()?;
+    let n = m.count();
+    let frames = take.frames.min(m.positions.len() / n.max(1));
+    let seen = |f: usize, i: usize| {
+        let k = m.index(f, i);
+        m.residuals.get(k).is_some_and(|r| *r >= 0.0) && m.positions[k].iter().all(|c| c.is_finite())
+    };
+    let f = (0..frames).find(|&f| 2 * (0..n).filter(|&i| seen(f, i)).count() >= n.max(1))?;
+    let points: Vec<(&str, [f64; 3])> = (0..n)
+        .filter(|&i| seen(f, i))
+        .map(|i| (m.labels[i].as_str(), m.positions[m.index(f, i)].map(f64::from)))
+        .collect();
+    vocabulary::left_from_pairs(&points)
+}
+
+/// A body's markers' mean position relative to its joint, over every valid sample.
+fn mean_position(t: &BodyTrajectories) -> Option<[f64; 3]> {
+    let mut sum = [0.0; 3];
+    let mut n = 0usize;
+    for (p, _) in t.positions.iter().zip(&t.valid).filter(|(_, v)| **v) {
+        for k in 0..3 {
+            sum[k] += p[k];
+        }
+        n += 1;
+    }
+    (n > 0).then(|| sum.map(|x| x / n as f64))
 }
 
 /// Analyses a plain multichannel signal (CSV/NPY) as one body named "signal", with `l2` or `poly`.
@@ -244,7 +296,8 @@ pub fn analyse_signal(
     } else {
         signal.names.clone()
     };
-    let annotation = annotate(frame_rate, signal.frames, &[seg], &[channels], options)?;
+    let annotation =
+        annotate(frame_rate, signal.frames, &[seg], &[channels], &Orientation::default(), options)?;
     Ok((annotation, timings))
 }
 
@@ -309,11 +362,12 @@ struct PlainLabeller {
 impl Labeller for PlainLabeller {
     fn label(&self, names: &[&str], values: &[f64]) -> String {
         let get = |n: &str| names.iter().position(|&x| x == n).and_then(|i| values.get(i)).copied();
-        match (get("speed"), get("level"), get("duration")) {
-            (Some(s), _, Some(d)) => format!("{} moves {:.4} m/frame for {:.0} frames", self.body, s, d),
-            (_, Some(l), Some(d)) => format!("{} at {:.3} for {:.0} frames", self.body, l, d),
-            _ => format!("{} {}", self.body, primitives::generic_label(names, values)),
-        }
+        let phrase = match (get("speed"), get("level"), get("duration")) {
+            (Some(s), _, Some(d)) => format!("moves {:.4} m/frame for {:.0} frames", s, d),
+            (_, Some(l), Some(d)) => format!("at {:.3} for {:.0} frames", l, d),
+            _ => primitives::generic_label(names, values),
+        };
+        vocabulary::body_phrase(&self.body, &phrase)
     }
 }
 
@@ -323,6 +377,7 @@ fn annotate(
     frames: usize,
     segs: &[Segmentation],
     markers: &[Vec<String>],
+    words: &Orientation,
     options: &Options,
 ) -> Result<Annotation> {
     let seconds = |f: usize| if frame_rate > 0.0 { f as f64 / frame_rate } else { 0.0 };
@@ -365,7 +420,7 @@ fn annotate(
     };
     let mut body_symbols: Vec<Vec<u32>> = Vec::new();
     let mut body_labels: Vec<std::collections::BTreeMap<u32, String>> = Vec::new();
-    for (s, names) in segs.iter().zip(markers) {
+    for (b, (s, names)) in segs.iter().zip(markers).enumerate() {
         let mut body = BodyAnnotation {
             name: s.body.clone(),
             markers: names.clone(),
@@ -405,7 +460,8 @@ fn annotate(
             let q = fit_quantizer(q, dims.len());
             let labeller: Box<dyn Labeller> = match options.model {
                 ModelChoice::Newton | ModelChoice::NewtonDirect => {
-                    Box::new(NewtonLabeller::new(s.body.clone()))
+                    let reach = words.reach.get(b).copied().flatten();
+                    Box::new(RotationLabeller::new(s.body.clone()).oriented(words.left, reach))
                 }
                 _ => Box::new(PlainLabeller { body: s.body.clone() }),
             };
@@ -443,16 +499,17 @@ fn annotate(
         let mut labels = std::collections::BTreeMap::new();
         for (sym, tuple) in wb.tuples.iter().enumerate() {
             // a whole-body symbol's label: the bodies that are not holding still
-            let moving: Vec<&str> = tuple
+            let moving: Vec<(&str, &str)> = tuple
                 .iter()
                 .zip(&body_labels)
-                .filter_map(|(s, l)| l.get(s).map(String::as_str))
-                .filter(|l| !l.ends_with("holds"))
+                .zip(&out.bodies)
+                .filter_map(|((s, l), b)| l.get(s).map(|l| (b.name.as_str(), l.as_str())))
+                .filter(|(_, l)| !vocabulary::is_still(l))
                 .collect();
-            let label = if moving.is_empty() { "all hold".to_string() } else { moving.join(", ") };
-            labels.insert(sym as u32, label);
+            let names: Vec<&str> = moving.iter().map(|m| m.0).collect();
+            labels.insert(sym as u32, vocabulary::moving_bodies(&names, moving.first().map(|m| m.1)));
         }
-        let episodes = match options.whole_body {
+        let mut episodes = match options.whole_body {
             WholeBodyEpisodes::Tuples => {
                 let (episodes, w, t) = find_episodes(voting, &wb.symbols, &intervals, &labels, frame_rate);
                 window_used = window_used.or(w);
@@ -468,6 +525,9 @@ fn annotate(
                 episodes_at(&wb.symbols, &cuts, &intervals, &labels, frame_rate)
             }
         };
+        for e in &mut episodes {
+            e.label = whole_body_episode_label(&out.bodies, e.start, e.end);
+        }
         out.settings.window = window_used.or(Some(voting.window));
         out.settings.threshold = threshold_used.map(|t| t as f64);
         out.whole_body = Some(SequenceAnnotation {
@@ -578,13 +638,12 @@ fn episodes_at(
         .filter_map(|e| {
             let start = intervals.get(e.start)?[0];
             let end = intervals.get(e.end.checked_sub(1)?)?[1];
-            let mut names: Vec<&str> = Vec::new();
-            for s in &e.symbols {
-                let l = labels.get(s).map(String::as_str).unwrap_or("?");
-                if names.last() != Some(&l) {
-                    names.push(l);
-                }
-            }
+            let parts: Vec<(&str, usize)> = (e.start..e.end)
+                .filter_map(|k| {
+                    let l = labels.get(symbols.get(k)?).map(String::as_str).unwrap_or("?");
+                    Some((l, intervals.get(k).map_or(1, |i| i[1] - i[0])))
+                })
+                .collect();
             Some(EpisodeAnnotation {
                 id: e.id,
                 start,
@@ -592,10 +651,36 @@ fn episodes_at(
                 start_time: seconds(start),
                 end_time: seconds(end),
                 symbols: e.symbols,
-                label: names.join(" / "),
+                label: vocabulary::summary(&parts),
             })
         })
         .collect()
+}
+
+/// A whole-body episode's label: the bodies that move (a primitive that is not still) over at least half
+/// of its frames, most moving first ([`vocabulary::moving_bodies`]; one body alone: its own episode-style
+/// summary over those frames).
+fn whole_body_episode_label(bodies: &[BodyAnnotation], start: usize, end: usize) -> String {
+    let span = end.saturating_sub(start).max(1);
+    let mut moving: Vec<(usize, &str, String)> = Vec::new();
+    for b in bodies {
+        let mut parts: Vec<(&str, usize)> = Vec::new();
+        let mut frames = 0;
+        for g in &b.segments {
+            let overlap = g.end.min(end).saturating_sub(g.start.max(start));
+            let label = g.label.as_deref().unwrap_or("?");
+            if overlap > 0 && !vocabulary::is_still(label) {
+                frames += overlap;
+                parts.push((label, overlap));
+            }
+        }
+        if 2 * frames >= span {
+            moving.push((frames, b.name.as_str(), vocabulary::summary(&parts)));
+        }
+    }
+    moving.sort_by_key(|m| std::cmp::Reverse(m.0));
+    let names: Vec<&str> = moving.iter().map(|m| m.1).collect();
+    vocabulary::moving_bodies(&names, moving.first().map(|m| m.2.as_str()))
 }
 
 #[cfg(test)]

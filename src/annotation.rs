@@ -133,7 +133,12 @@ pub struct SegmentAnnotation {
     /// The motion primitive's symbol, when primitives were made.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub symbol: Option<u32>,
-    /// The primitive's readable name.
+    /// The primitive's readable name, at most 64 characters: `<body> <phrase>`. Rotation (newton):
+    /// `holds still`, `swings forward|back|left|right|up|down` (where the body's children move),
+    /// `turns left|right` (about the vertical), `tips forward|back|left|right` (an upright line through
+    /// the joint), then `steadily`, `, speeding up`, `, slowing`, or `X then Y` when the turn reverses.
+    /// Translation: `stands`, `rises`, `falls`, `steps|walks|runs forward|back|left|right`. Directions
+    /// are the subject's (its left from the take's left/right names; else facing +Z) in the parent's frame.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub label: Option<String>,
 }
@@ -145,7 +150,9 @@ pub struct SequenceAnnotation {
     pub intervals: Vec<[usize; 2]>,
     /// One symbol per interval.
     pub symbols: Vec<u32>,
-    /// The readable name of each distinct symbol, by symbol.
+    /// The readable name of each distinct symbol, by symbol, at most 64 characters: the bodies that move
+    /// (whose primitive is not `holds still` or `stands`): `all hold still`, the one body's own label, or
+    /// `A, B and N more move`.
     #[serde(default)]
     pub labels: BTreeMap<u32, String>,
     #[serde(default)]
@@ -165,7 +172,7 @@ pub struct ActivityAnnotation {
     pub end: usize,
     pub start_time: f64,
     pub end_time: f64,
-    /// A readable name, at most 64 characters.
+    /// A readable name, at most 64 characters ("jumping jacks ×12", "walking", "standing").
     pub label: String,
     /// The ids of the whole-body episodes inside it.
     #[serde(default)]
@@ -184,7 +191,10 @@ pub struct EpisodeAnnotation {
     pub end_time: f64,
     /// The symbols inside, in order.
     pub symbols: Vec<u32>,
-    /// A readable name: the labels of its symbols, joined.
+    /// A readable name, at most 64 characters. A body's episode: its symbols' label that covers the most
+    /// frames, then `(+N more)` for the N other distinct ones. A whole-body episode: the bodies that move
+    /// over at least half of its frames, most moving first (`A, B and N more move`; one body: that body's
+    /// summary; none: `all hold still`).
     pub label: String,
 }
 
@@ -253,7 +263,7 @@ mod tests {
                     error_linf: 0.5,
                     params: BTreeMap::from([("omega".to_string(), 0.5)]),
                     symbol: Some(3),
-                    label: Some("LeftKnee +x slows".into()),
+                    label: Some("LeftKnee swings back, slowing".into()),
                 }],
                 episodes: vec![],
                 frame: Some("skeleton".into()),

@@ -45,8 +45,16 @@ fn chunks(glb: &[u8]) -> (Value, Vec<u8>) {
     (json, bin)
 }
 
-/// What the clips must be: (name, start, end), from the annotation by the documented rules.
-fn expected_clips(a: &Annotation, mode: ClipMode, stem: &str) -> Vec<(String, usize, usize)> {
+/// The names the writer gives (`<base>`, `<base> #2`…), worked out by counting repeats; no name here is
+/// long enough to be cut.
+fn numbered(seen: &mut HashMap<String, usize>, base: String) -> String {
+    assert!(base.len() <= 56, "a test name long enough to be cut: {base}");
+    let n = seen.entry(base.clone()).and_modify(|n| *n += 1).or_insert(1);
+    if *n == 1 { base } else { format!("{base} #{n}") }
+}
+
+/// What the clips must be: (name, kind, start, end), from the annotation by the documented rules.
+fn expected_clips(a: &Annotation, mode: ClipMode, stem: &str) -> Vec<(String, &'static str, usize, usize)> {
     let whole = a.whole_body.as_ref();
     let mut list: Vec<(String, &EpisodeAnnotation)> = Vec::new();
     match whole.filter(|w| !w.episodes.is_empty()) {
@@ -59,26 +67,34 @@ fn expected_clips(a: &Annotation, mode: ClipMode, stem: &str) -> Vec<(String, us
     }
     let mut seen: HashMap<String, usize> = HashMap::from([(stem.to_string(), 1)]);
     let mut out = Vec::new();
+    for x in whole.map(|w| w.activities.as_slice()).unwrap_or(&[]) {
+        out.push((numbered(&mut seen, format!("{}:{}", x.id, x.label)), "activity", x.start, x.end));
+    }
     for (base, e) in list {
-        let n = seen.entry(base.clone()).and_modify(|n| *n += 1).or_insert(1);
-        out.push((if *n == 1 { base } else { format!("{base} #{n}") }, e.start, e.end));
+        out.push((numbered(&mut seen, base), "episode", e.start, e.end));
     }
     if mode == ClipMode::EpisodesAndSegments
         && let Some(w) = whole
     {
         for (k, (&[s, e], sym)) in w.intervals.iter().zip(&w.symbols).enumerate() {
-            out.push((format!("seg {k} {}", w.labels[sym]), s, e));
+            out.push((numbered(&mut seen, format!("seg {k} {}", w.labels[sym])), "segment", s, e));
         }
     }
     out
 }
 
-/// What `animations[0].extras.markers` must be.
-fn expected_markers(take: &Take, a: &Annotation) -> BTreeMap<String, f64> {
+/// What `animations[0].extras.markers` must be, with each marker's kind.
+fn expected_markers(take: &Take, a: &Annotation) -> BTreeMap<String, (f64, &'static str)> {
     let mut out = BTreeMap::new();
+    let mut seen = HashMap::new();
     if let Some(w) = &a.whole_body {
-        for (k, (&[s, _], sym)) in w.intervals.iter().zip(&w.symbols).enumerate() {
-            out.insert(format!("seg {k} {}", w.labels[sym]), s as f64 / take.frame_rate);
+        for x in &w.activities {
+            let name = numbered(&mut seen, format!("{}:{}", x.id, x.label));
+            out.insert(name, (x.start as f64 / take.frame_rate, "activity"));
+        }
+        for e in &w.episodes {
+            let name = numbered(&mut seen, format!("{}:{}", e.id, e.label));
+            out.insert(name, (e.start as f64 / take.frame_rate, "episode"));
         }
     }
     let mut events: Vec<_> = take.events.iter().collect();
@@ -88,7 +104,7 @@ fn expected_markers(take: &Take, a: &Annotation) -> BTreeMap<String, f64> {
         let n = counts.entry((e.context.clone(), e.label.clone())).and_modify(|n| *n += 1).or_insert(1);
         let name = format!("{} {} {n}", e.context, e.label);
         let seconds = e.time - (take.first_frame - 1) as f64 / take.frame_rate;
-        assert!(out.insert(name, seconds).is_none());
+        assert!(out.insert(name, (seconds, "event")).is_none());
     }
     out
 }
@@ -117,7 +133,17 @@ fn check(take: &Take, annotation: &Annotation, mode: ClipMode, name: &str) -> Pa
     // Markers.
     let markers: BTreeMap<String, f64> =
         serde_json::from_value(extras0.get("markers").cloned().unwrap_or(json!({}))).unwrap();
-    assert_eq!(markers, expected_markers(take, annotation), "{name}: markers");
+    let kinds: BTreeMap<String, String> =
+        serde_json::from_value(extras0.get("marker_kinds").cloned().unwrap_or(json!({}))).unwrap();
+    let want_markers = expected_markers(take, annotation);
+    let times: BTreeMap<String, f64> = want_markers.iter().map(|(k, v)| (k.clone(), v.0)).collect();
+    let want_kinds: BTreeMap<String, String> =
+        want_markers.iter().map(|(k, v)| (k.clone(), v.1.to_string())).collect();
+    assert_eq!(markers, times, "{name}: markers");
+    assert_eq!(kinds, want_kinds, "{name}: marker kinds");
+    if annotation.whole_body.as_ref().is_some_and(|w| !w.activities.is_empty()) {
+        assert!(kinds.values().any(|k| k == "activity"), "{name}: no activity marker");
+    }
 
     // Clips: names, frames, windows into animation 0's views.
     let stem = animations[0].name().unwrap().to_string();
@@ -128,10 +154,11 @@ fn check(take: &Take, annotation: &Annotation, mode: ClipMode, name: &str) -> Pa
         .channels()
         .map(|c| (c.target().node().index(), format!("{:?}", c.target().property())))
         .collect();
-    for (anim, (clip_name, start, end)) in animations[1..].iter().zip(&want) {
+    for (anim, (clip_name, kind, start, end)) in animations[1..].iter().zip(&want) {
         assert_eq!(anim.name(), Some(clip_name.as_str()));
         let extras: Value = serde_json::from_str(anim.extras().as_ref().unwrap().get()).unwrap();
         let clip = &extras["mocapseg"]["clip"];
+        assert_eq!(clip["kind"], json!(kind), "{name}: clip {clip_name}");
         assert_eq!(
             (clip["start_frame"].as_u64(), clip["end_frame"].as_u64()),
             (Some(*start as u64), Some(*end as u64))
@@ -167,6 +194,19 @@ fn check(take: &Take, annotation: &Annotation, mode: ClipMode, name: &str) -> Pa
             serde_json::from_value(extras["mocapseg"]["segments"].clone()).unwrap();
         assert_eq!(segments, body.segments);
         assert_eq!(extras["mocapseg"]["body"], json!(body.name));
+        // The body's segment boundaries: its own markers, `<k> <label>` at each segment's start.
+        let own: BTreeMap<String, f64> = serde_json::from_value(extras["markers"].clone()).unwrap();
+        let mut seen = HashMap::new();
+        let want: BTreeMap<String, f64> = body
+            .segments
+            .iter()
+            .enumerate()
+            .map(|(k, g)| {
+                let label = g.label.clone().unwrap_or_default();
+                (numbered(&mut seen, format!("{k} {label}")), g.start as f64 / take.frame_rate)
+            })
+            .collect();
+        assert_eq!(own, want, "{name}: body {} markers", body.name);
         if joint.is_some() {
             assert_eq!(extras["mocapseg"]["joint"].as_u64(), joint.map(|j| j as u64));
         } else if let Some(m) = &take.markers {

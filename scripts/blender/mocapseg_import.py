@@ -1,5 +1,6 @@
-"""Imports a mocapseg glTF/GLB into Blender with its annotation: the source frame rate, timeline markers for
-segment boundaries and C3D events, and an NLA strip per episode clip.
+"""Imports a mocapseg glTF/GLB or USD (.usda) into Blender with its annotation: the source frame rate,
+timeline markers at activity starts, C3D events and (an option) episode starts, pose markers at every
+body's segment boundaries on that body's action, and an NLA strip per activity and episode clip.
 
 Blender's glTF importer creates the armature (or marker objects) and one Action per glTF animation, but it
 assumes the scene's frame rate, ignores animation extras and makes no timeline markers. This script does
@@ -7,16 +8,34 @@ the rest. It reads the glTF JSON itself (GLB header and JSON chunk, or a .gltf f
 Blender) and relies on what mocapseg's glTF writer puts there:
 - `scenes[0].extras.mocapseg.take.frame_rate` (else `.source.frame_rate`): the rate of the keys, Hz; without
   either, the rate is inferred from the take's key count and time span (with a warning);
-- `animations[0]`: the full take; `animations[0].extras.markers` = {"name": seconds}; `.extras.mocapseg` =
-  the annotation document;
+- `animations[0]`: the full take; `animations[0].extras.markers` = {"name": seconds}, with
+  `.extras.marker_kinds` = {"name": "activity" | "episode" | "event"} (a marker without a kind is always
+  made); `.extras.mocapseg` = the annotation document;
+- a node's `extras.markers` = {"name": seconds} (with `extras.mocapseg.body`): that body's segment
+  boundaries. They become pose markers (Action.pose_markers) of the action that animates the body: the
+  armature's take action for a joint node (every bone shares the armature's action), each marker object's
+  take action for a marker-set body (`extras.mocapseg.marker_nodes`). A pose marker is named like the glTF
+  marker, with the body's name in front when the name lacks it ("3 LeftKnee swings back, slowing",
+  "pelvis 2 s4"), at round(seconds * rate). They show in the Action editor (View > Show Pose Markers), not
+  on the scene timeline;
 - `animations[1..]` with `extras.mocapseg.clip` = {id, label, start_frame, end_frame, start_time, end_time}
   (or those keys directly in `extras.mocapseg`): episode clips over take frames [start_frame, end_frame),
   whose keys are windows of the take's own keys. A strip starts at start_time (else start_frame) and lasts
   as long as the clip's keys.
 
+Blender's stock glTF importer drops the animation extras (markers, clips' kinds and frames, the document):
+use this script, not File > Import > glTF, for an annotated file.
+
+USD (.usda written by mocapseg): bpy.ops.wm.usd_import makes the armature (or the points) and its action;
+the annotation is read from the layer's customLayerData.mocapseg.annotation (the .usda text is parsed here:
+Blender's Python has no pxr module). The same timeline and pose markers are made (pose markers on the
+armature's action; a marker-only take has no per-body action in Blender's USD import, so none there), and
+the rate comes from timeCodesPerSecond. USD has no clips: no strips.
+
 Three ways to run it:
   blender --python scripts/blender/mocapseg_import.py -- FILE.glb      (Blender opens with the take)
-  python scripts/blender/mocapseg_import.py FILE.glb [--save OUT.blend] [--json]   (the bpy module)
+  python scripts/blender/mocapseg_import.py FILE.glb|FILE.usda [--episode-markers] [--save OUT.blend]
+      [--json]                                                         (the bpy module)
   File > Import > mocapseg glTF (.glb/.gltf), once installed as an add-on (this file) or as an extension
   (scripts/blender/ with blender_manifest.toml and __init__.py).
 From Python: `import_annotated(path) -> dict` (see its docstring).
@@ -29,13 +48,14 @@ NLA track starting at scene.frame_start, so frame_start is set to 0 before the i
 aligned with the keys too.
 
 Frame rate: Blender's rate is render.fps / render.fps_base with fps an integer in 1..32767 and fps_base a
-float32. An integral rate is fps = rate, fps_base = 1; any other takes the exact (or closest) pair, e.g.
-120.005 -> 24001/200 and 60000/1001 Hz -> 1875/31.28125 (Blender's 59.94 preset, 60/1.001, is 3e-6 Hz off
-because 1.001 is no float32). Blender 5.0's importer places keys at t * fps * fps_base (it multiplies by
-fps_base where it should divide), so the import runs with fps_base = 1, and afterwards every imported key's
-frame is divided by fps_base; both formulas agree when fps_base is 1, so this stays right once the importer
-is fixed. glTF times are float32, so take frame k arrives a few 1e-6 frames off k; keys within 1e-3 of a
-whole frame are moved onto it.
+float32. As Blender's own BVH importer does, fps is the rate rounded (at least 1, at most 32767) and
+fps_base = fps / rate: 120 Hz -> 120/1, a BVH "Frame Time: 0.008333" (120.0048 Hz) -> 120/0.99996, 59.94 Hz
+-> 60/1.001; fps / fps_base is the rate to float32's precision (about 1e-7), and the scene reads "120 fps".
+Blender 5.0's importer places keys at t * fps * fps_base (it multiplies by fps_base where it should
+divide), so the import runs with fps_base = 1, and afterwards every imported key's frame is multiplied by
+rate / fps (so take frame k is at frame k exactly, whatever float32 makes of fps_base); both formulas agree
+when fps_base is 1, so this stays right once the importer is fixed. glTF times are float32, so take frame k
+arrives a few 1e-6 frames off k; keys within 1e-3 of a whole frame are moved onto it.
 
 Importer options (Blender 5.0 offers no bake or resample on import: every glTF key becomes one Blender key,
 LINEAR stays LINEAR, STEP becomes CONSTANT): bone_heuristic defaults to "BLENDER", which keeps each bone's
@@ -48,7 +68,7 @@ scene["mocapseg_annotation"], the markers' exact seconds as JSON text in scene["
 each clip's extras on its Action (action["mocapseg_clip"]).
 
 Episode strips: on every object a clip animates (the armature, or each marker object), a track
-"mocapseg episodes" holds one strip per clip, named "<clip name> @<start frame>", playing the Action the
+"mocapseg episodes" holds one strip per clip (activities first, then episodes), named "<clip name> @<start frame>", playing the Action the
 importer made for that clip, extrapolation NOTHING. Clips that overlap in time (episodes of different
 bodies) cannot share an NLA track, so they go to "mocapseg episodes 2", "... 3". The take's Action stays
 the active one (the importer's choice), so the pose is the take's; clear the active Action to play only
@@ -202,24 +222,16 @@ def _f32(x):
 
 
 def fps_representation(rate):
-    """(fps, fps_base) for Blender: fps an int in 1..32767, fps_base a float32 in 1e-5..1e6, fps / fps_base as
-    close to `rate` as those allow, preferring fps_base 1, then an integral fps_base, then the smallest fps.
-    120 -> (120, 1); 120.005 -> (24001, 200); 60000/1001 -> (1875, 31.28125), exact since 31.28125 is a
-    float32 (Blender's own 59.94 preset, 60 / 1.001, is off by 3e-6 Hz because 1.001 is not)."""
+    """(fps, fps_base) for Blender, as its BVH importer sets them: fps the rate rounded to an int in
+    1..32767, fps_base = fps / rate as a float32 (Blender's type), which must lie in 1e-5..1e6.
+    120 -> (120, 1.0); 120.0048 -> (120, 0.99996); 59.94 -> (60, 1.001001); 0.5 -> (1, 2.0)."""
     if not (_number(rate) and rate > 0):
         raise MocapsegImportError("frame rate %r is not a positive number" % (rate,))
-    best = None
-    for n in range(1, FPS_MAX + 1):
-        base = _f32(n / rate)
-        if not 1e-5 <= base <= 1e6:
-            continue
-        err = abs(n / base - rate)
-        key = (0.0 if err <= 1e-12 * rate else err, 0 if base == 1.0 else 1 if base.is_integer() else 2, n)
-        if best is None or key < best[0]:
-            best = (key, n, base)
-    if best is None:
+    fps = min(FPS_MAX, max(1, int(math.floor(rate + 0.5))))
+    base = _f32(fps / rate)
+    if not 1e-5 <= base <= 1e6:
         raise MocapsegImportError("frame rate %r Hz is outside what Blender can represent" % (rate,))
-    return best[1], best[2]
+    return fps, base
 
 
 def _unused_name(taken, desired):
@@ -326,16 +338,192 @@ def _place_strip(obj, name, start, action, slot):
     raise MocapsegImportError("Blender refused an NLA strip %r at frame %d on %r" % (name, start, obj.name))
 
 
-def import_annotated(path, bone_heuristic="BLENDER"):
-    """Imports the glTF/GLB at `path` into the context scene (Blender's importer only imports there) with its
-    annotation. `bone_heuristic`: "BLENDER" (default), "TEMPERANCE" or "FORTUNE" (see the module doc).
+def marker_wanted(kind, episode_markers):
+    """Whether a take marker of this kind becomes a timeline marker: activities, events and markers without
+    a kind always; episodes only when asked."""
+    return kind != "episode" or episode_markers
+
+
+def pose_marker_name(body, name):
+    """A pose marker's name: the glTF marker's, with the body's name in front when it lacks it; cut to
+    Blender's 63 bytes."""
+    return cut_name(name if body and body in name else ("%s %s" % (body, name)).strip())
+
+
+def body_markers(doc):
+    """[(node name, body, {marker name: seconds}, is_joint, [marker node names])] of every node whose extras
+    carry segment-boundary markers."""
+    nodes = doc.get("nodes") if isinstance(doc.get("nodes"), list) else []
+    out = []
+    for node in nodes:
+        node = _dict(node)
+        extras = _dict(node.get("extras"))
+        marks = _dict(extras.get("markers"))
+        if not marks:
+            continue
+        meta = _dict(extras.get("mocapseg"))
+        body = meta.get("body") if isinstance(meta.get("body"), str) else str(node.get("name", ""))
+        members = [_dict(nodes[i]).get("name") for i in meta.get("marker_nodes") or []
+                   if isinstance(i, int) and 0 <= i < len(nodes)]
+        out.append((str(node.get("name", "")), body, marks, "joint" in meta, [m for m in members if m]))
+    return out
+
+
+def _usd_string(text, at):
+    """The usda string starting at text[at] == '"': (value, index after the closing quote)."""
+    out, i = [], at + 1
+    escapes = {'"': '"', "\\": "\\", "n": "\n", "r": "\r", "t": "\t"}
+    while i < len(text):
+        c = text[i]
+        if c == '"':
+            return "".join(out), i + 1
+        if c == "\\" and i + 1 < len(text):
+            e = text[i + 1]
+            if e == "x" and i + 3 < len(text):
+                out.append(chr(int(text[i + 2:i + 4], 16)))
+                i += 4
+                continue
+            out.append(escapes.get(e, e))
+            i += 2
+            continue
+        out.append(c)
+        i += 1
+    raise ValueError("string not closed")
+
+
+def read_usda_annotation(path):
+    """(rate, annotation dict or None) of a .usda mocapseg wrote: timeCodesPerSecond and the JSON text in
+    customLayerData.mocapseg.annotation."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except UnicodeDecodeError as e:
+        raise MocapsegImportError("%s: byte %d: not UTF-8 text (a .usdc? only .usda is read)"
+                                  % (path, e.start)) from None
+    if not text.startswith("#usda"):
+        raise MocapsegImportError("%s: line 1: expected '#usda 1.0' (only text USD is read)" % path)
+    head = text[:text.find("\ndef ") if "\ndef " in text else len(text)]
+    rate = None
+    for key in ("timeCodesPerSecond", "framesPerSecond"):
+        k = head.find("\n    %s = " % key)
+        if k >= 0 and rate is None:
+            value = head[k:].split("=", 1)[1].split("\n", 1)[0].strip()
+            try:
+                rate = float(value)
+            except ValueError:
+                line = head[:k].count("\n") + 2
+                raise MocapsegImportError("%s: line %d: %s = %r is not a number" % (path, line, key, value)) \
+                    from None
+    annotation = None
+    k = head.find("string annotation = ")
+    if k >= 0:
+        at = k + len("string annotation = ")
+        line = head[:k].count("\n") + 1
+        try:
+            raw, _ = _usd_string(head, at)
+            annotation = json.loads(raw)
+        except ValueError as e:
+            raise MocapsegImportError("%s: line %d: customLayerData.mocapseg.annotation does not parse: %s"
+                                      % (path, line, e)) from None
+    return rate, annotation
+
+
+def _add_pose_markers(action, entries):
+    made = []
+    for name, frame in entries:
+        m = action.pose_markers.new(name)
+        m.frame = frame
+        made.append((m.name, frame))
+    return made
+
+
+def import_usd_annotated(path, episode_markers=False):
+    """Imports a mocapseg .usda into the context scene with bpy.ops.wm.usd_import, then applies the
+    annotation found in its customLayerData (see the module doc). Returns the same dict as
+    import_annotated (strips empty)."""
+    path = os.path.abspath(path)
+    rate, annotation = read_usda_annotation(path)
+    warnings = []
+    scene = bpy.context.scene
+    if rate is None or not (rate > 0):
+        rate = scene.render.fps / scene.render.fps_base
+        warnings.append("%s: no timeCodesPerSecond; kept the scene's %g fps" % (path, rate))
+    fps, fps_base = fps_representation(rate)
+    objects_before = set(bpy.data.objects)
+    result = bpy.ops.wm.usd_import(filepath=path, set_frame_range=True)
+    if "FINISHED" not in result:
+        raise MocapsegImportError("%s: Blender's USD importer returned %s" % (path, result))
+    scene.render.fps, scene.render.fps_base = fps, fps_base
+    new_objects = [o for o in bpy.data.objects if o not in objects_before]
+    arms = [o for o in new_objects if o.type == "ARMATURE"]
+    frames = annotation.get("frames") if isinstance(annotation, dict) else None
+    if isinstance(frames, int) and frames > 0:
+        scene.frame_start, scene.frame_end = 0, frames - 1
+    markers, pose_markers = [], []
+    if annotation is None:
+        warnings.append("%s: no mocapseg annotation in customLayerData; no markers" % path)
+    else:
+        scene["mocapseg_annotation"] = json.dumps(annotation)
+        whole = _dict(annotation.get("whole_body"))
+        entries = []
+        for a in whole.get("activities") or []:
+            entries.append(("%s:%s" % (a.get("id"), a.get("label")), a.get("start"), "activity"))
+        if episode_markers:
+            for e in whole.get("episodes") or []:
+                entries.append(("%s:%s" % (e.get("id"), e.get("label")), e.get("start"), "episode"))
+        taken = set()
+        for name, frame, kind in entries:
+            if not isinstance(frame, int):
+                continue
+            base, n = cut_name(name), 1
+            while base in taken:
+                n += 1
+                base = cut_name(name, 63 - len(" #%d" % n)) + " #%d" % n
+            taken.add(base)
+            m = scene.timeline_markers.new(base, frame=frame)
+            markers.append({"name": m.name, "source_name": name, "seconds": frame / rate, "frame": frame,
+                            "kind": kind})
+        for body in annotation.get("bodies") or []:
+            name = body.get("name")
+            arm = next((o for o in arms if name in o.data.bones), None)
+            action = arm.animation_data.action if arm is not None and arm.animation_data else None
+            if action is None:
+                continue
+            seen = set()
+            todo = []
+            for k, g in enumerate(body.get("segments") or []):
+                label = g.get("label") or ("s%d" % g["symbol"] if isinstance(g.get("symbol"), int) else "")
+                base = ("%d %s" % (k, label)).strip()
+                n, mk = 1, base
+                while mk in seen:
+                    n += 1
+                    mk = "%s #%d" % (base, n)
+                seen.add(mk)
+                todo.append((pose_marker_name(name, mk), g.get("start", 0)))
+            for made, frame in _add_pose_markers(action, todo):
+                pose_markers.append({"owner": arm.name, "body": name, "action": action.name, "name": made,
+                                     "frame": frame})
+    return {
+        "file": path, "rate": rate, "fps": scene.render.fps, "fps_base": scene.render.fps_base,
+        "frame_start": scene.frame_start, "frame_end": scene.frame_end,
+        "objects": sorted(o.name for o in new_objects), "armatures": sorted(o.name for o in arms),
+        "actions": [a.animation_data.action.name for a in arms if a.animation_data and a.animation_data.action],
+        "markers": markers, "pose_markers": pose_markers, "strips": [], "warnings": warnings,
+    }
+
+
+def import_annotated(path, bone_heuristic="BLENDER", episode_markers=False):
+    """Imports the glTF/GLB (or .usda: see import_usd_annotated) at `path` into the context scene (Blender's
+    importers only import there) with its annotation. `bone_heuristic`: "BLENDER" (default), "TEMPERANCE"
+    or "FORTUNE" (see the module doc). `episode_markers`: timeline markers at episode starts too.
 
     Returns a dict:
       file, rate (Hz), fps, fps_base, frame_start, frame_end,
       objects: names of the objects created; armatures: the armature objects among them;
       actions: the Blender Action of each glTF animation, in file order (None if it animated nothing);
-      markers: [{name, source_name, seconds, frame}] as created in scene.timeline_markers (name is
-        source_name cut to Blender's 63 bytes);
+      markers: [{name, source_name, seconds, frame, kind}] as created in scene.timeline_markers (name is
+        source_name cut to Blender's 63 bytes; kind "activity", "episode", "event" or None);
+      pose_markers: [{owner, body, action, name, frame}]: the segment boundaries made pose markers;
       strips: [{object, track, name, action, frame_start, frame_end}] of the episode NLA strips;
       warnings: [str] (missing metadata, an importer that placed keys unexpectedly, ...).
     Raises MocapsegImportError for a file it cannot use.
@@ -343,6 +531,8 @@ def import_annotated(path, bone_heuristic="BLENDER"):
     if bone_heuristic not in HEURISTICS:
         raise MocapsegImportError("bone_heuristic %r, expected one of %s"
                                   % (bone_heuristic, ", ".join(HEURISTICS)))
+    if path.lower().endswith(".usda"):
+        return import_usd_annotated(path, episode_markers=episode_markers)
     path = os.path.abspath(path)
     doc = read_gltf_json(path)
     anims = animations(doc)
@@ -361,7 +551,7 @@ def import_annotated(path, bone_heuristic="BLENDER"):
             warnings.append("%s: no frame rate in scenes[0].extras.mocapseg; inferred %g Hz from the keys"
                             % (path, rate))
     fps, fps_base = fps_representation(rate)
-    if abs(fps / fps_base - rate) > 1e-9 * rate:
+    if abs(fps / fps_base - rate) > 1e-4 * rate:
         warnings.append("%s: %r Hz is stored as %d/%g fps in Blender (off by %.3g Hz)"
                         % (path, rate, fps, fps_base, fps / fps_base - rate))
 
@@ -387,7 +577,7 @@ def import_annotated(path, bone_heuristic="BLENDER"):
                     stash.setdefault(track.name, []).append((obj, st.action, st.action_slot))
 
     for action in new_actions:
-        _retime_keys(action, 1.0 / fps_base)
+        _retime_keys(action, rate / fps)
     for entries in stash.values():
         for obj, action, _ in entries:
             for track in obj.animation_data.nla_tracks:
@@ -423,18 +613,44 @@ def import_annotated(path, bone_heuristic="BLENDER"):
     markers = []
     extras0 = _dict(anims[0].get("extras")) if anims else {}
     raw = _dict(extras0.get("markers"))
+    kinds = _dict(extras0.get("marker_kinds"))
     for name, seconds in sorted(raw.items(), key=lambda kv: (kv[1] if _number(kv[1]) else 0.0, kv[0])):
         if not _number(seconds):
             warnings.append("%s: marker %r has time %r, not a number; skipped" % (path, name, seconds))
             continue
+        kind = kinds.get(name) if isinstance(kinds.get(name), str) else None
+        if not marker_wanted(kind, episode_markers):
+            continue
         frame = frame_of(seconds, rate)
         m = scene.timeline_markers.new(str(name), frame=frame)
-        markers.append({"name": m.name, "source_name": name, "seconds": seconds, "frame": frame})
+        markers.append({"name": m.name, "source_name": name, "seconds": seconds, "frame": frame, "kind": kind})
     if raw:
         # JSON text, not an ID property group: those keys are limited to 63 bytes, marker names are not.
         scene["mocapseg_markers"] = json.dumps({m["source_name"]: m["seconds"] for m in markers})
     if "mocapseg" in extras0:
         scene["mocapseg_annotation"] = json.dumps(extras0["mocapseg"])
+
+    # Segment boundaries: pose markers on the action that animates each body.
+    take_actions = {obj.name: (obj, action) for obj, action, _ in stash.get(names[0], [])} if names else {}
+    pose_markers = []
+    for node, body, marks, is_joint, members in body_markers(doc):
+        owners = []
+        if is_joint:
+            owners = [(o, a) for o, a in take_actions.values() if o.type == "ARMATURE" and node in o.data.bones]
+        else:
+            owners = [take_actions[m] for m in members if m in take_actions]
+        if not owners:
+            warnings.append("%s: body %r has segment markers but no imported action; no pose markers"
+                            % (path, body))
+            continue
+        todo = []
+        for name, seconds in sorted(marks.items(), key=lambda kv: (kv[1] if _number(kv[1]) else 0.0, kv[0])):
+            if _number(seconds):
+                todo.append((pose_marker_name(body, name), frame_of(seconds, rate)))
+        for obj, action in owners:
+            for made, frame in _add_pose_markers(action, todo):
+                pose_markers.append({"owner": obj.name, "body": body, "action": action.name, "name": made,
+                                     "frame": frame})
 
     strips = []
     clips = []
@@ -473,6 +689,7 @@ def import_annotated(path, bone_heuristic="BLENDER"):
         "armatures": sorted(o.name for o in new_objects if o.type == "ARMATURE"),
         "actions": action_names,
         "markers": markers,
+        "pose_markers": pose_markers,
         "strips": strips,
         "warnings": warnings,
     }
@@ -495,7 +712,10 @@ class IMPORT_SCENE_OT_mocapseg_gltf(bpy.types.Operator, ImportHelper):
     bl_options = {"REGISTER", "UNDO"}
 
     filename_ext = ".glb"
-    filter_glob: bpy.props.StringProperty(default="*.glb;*.gltf", options={"HIDDEN"})
+    filter_glob: bpy.props.StringProperty(default="*.glb;*.gltf;*.usda", options={"HIDDEN"})
+    episode_markers: bpy.props.BoolProperty(
+        name="Episode Markers", default=False,
+        description="Timeline markers at episode starts too (activities and events always get one)")
     bone_heuristic: bpy.props.EnumProperty(
         name="Bone Dir",
         items=(("BLENDER", "Blender", "Bones keep their joints' rest orientation: curves show the file's"),
@@ -506,7 +726,8 @@ class IMPORT_SCENE_OT_mocapseg_gltf(bpy.types.Operator, ImportHelper):
 
     def execute(self, context):
         try:
-            r = import_annotated(self.filepath, bone_heuristic=self.bone_heuristic)
+            r = import_annotated(self.filepath, bone_heuristic=self.bone_heuristic,
+                                 episode_markers=self.episode_markers)
         except MocapsegImportError as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
@@ -540,7 +761,8 @@ def main(argv):
 
     p = argparse.ArgumentParser(prog="mocapseg_import.py",
                                 description="Import a mocapseg glTF/GLB into Blender with its annotation.")
-    p.add_argument("file", help=".glb or .gltf written by mocapseg")
+    p.add_argument("file", help=".glb, .gltf or .usda written by mocapseg")
+    p.add_argument("--episode-markers", action="store_true", help="timeline markers at episode starts too")
     p.add_argument("--bone-heuristic", choices=HEURISTICS, default="BLENDER")
     p.add_argument("--save", metavar="OUT.blend", help="save the scene as a .blend afterwards")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -549,7 +771,8 @@ def main(argv):
     if args.empty:
         bpy.ops.wm.read_factory_settings(use_empty=True)
     try:
-        r = import_annotated(args.file, bone_heuristic=args.bone_heuristic)
+        r = import_annotated(args.file, bone_heuristic=args.bone_heuristic,
+                             episode_markers=args.episode_markers)
     except (MocapsegImportError, OSError) as e:
         print("mocapseg_import: %s" % e, file=sys.stderr)
         return 1
@@ -561,9 +784,9 @@ def main(argv):
         print(json.dumps(r, indent=1))
     else:
         print("mocapseg_import: %s: %g Hz (fps %d/%g), frames %d..%d, %d objects, %d actions, %d markers, "
-              "%d episode strips" % (r["file"], r["rate"], r["fps"], r["fps_base"], r["frame_start"],
-                                     r["frame_end"], len(r["objects"]), len(r["actions"]), len(r["markers"]),
-                                     len(r["strips"])))
+              "%d pose markers, %d strips" % (r["file"], r["rate"], r["fps"], r["fps_base"], r["frame_start"],
+                                              r["frame_end"], len(r["objects"]), len(r["actions"]),
+                                              len(r["markers"]), len(r["pose_markers"]), len(r["strips"])))
     return 0
 
 

@@ -4,6 +4,8 @@
 //!   dimension, or a k-means codebook), a readable label per symbol, and the whole-body sequence.
 //! - [`episodes`](mod@episodes): Voting Experts (Cohen & Adams, IDA 2001) and its bidirectional / bootstrapped variants,
 //!   cutting a symbol sequence into recurring episodes.
+//! - [`vocabulary`]: the words of every label (primitives, episodes, whole-body intervals), at most 64
+//!   characters each.
 //! - [`text`]: the same code on text, where the spaces are the truth: how its accuracy is measured
 //!   (boundary precision, recall, F).
 //!
@@ -13,6 +15,7 @@
 pub mod episodes;
 pub mod primitives;
 pub mod text;
+pub mod vocabulary;
 
 pub use episodes::{Episode, Mode, VotingExperts, episodes};
 pub use primitives::Primitive;

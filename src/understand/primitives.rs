@@ -14,8 +14,8 @@
 //!   representative is the centroid back in the original units.
 //!
 //! Labels come from a [`Labeller`]: given the dimension names and a representative vector it returns a
-//! short string. [`NewtonLabeller`] reads the newton model's layout (`omega`, `tau`, `axis_x/y/z`,
-//! `duration`) and says e.g. `"LeftKnee +x slows"`; other layouts get `name=value` pairs.
+//! short string; the words are in [`vocabulary`](super::vocabulary) (e.g. `"LeftKnee swings back,
+//! slowing"`); any layout can fall back to `name=value` pairs ([`generic_label`]).
 //!
 //! What it leaves to others: fitting the segments (`segment`), and what the symbols are used for
 //! (`episodes`).
@@ -86,69 +86,6 @@ pub fn generic_label(names: &[&str], values: &[f64]) -> String {
         .map(|(i, v)| format!("{}={:.3}", names.get(i).copied().unwrap_or("x"), v))
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-/// Labels for the newton model's parameters (`omega`, `tau`, `axis_x`, `axis_y`, `axis_z`, `duration`, in
-/// any order; missing names fall back to [`generic_label`]).
-///
-/// The rule, with ω the angular velocity at the segment's start, τ the angular acceleration, d the duration
-/// (ω in radians per frame, τ per frame², d in frames, as the newton model's θ(n) = θ₀ + ω(n−a) + ½τ(n−a)²;
-/// `duration` missing counts as 1), ω₁ = ω + τd the velocity at the end and `peak = max(|ω|, |ω₁|)`:
-/// - `peak < hold_speed` → `"{body} holds"` (no axis: it barely turns);
-/// - ω and ω₁ both beyond `hold_speed` with opposite signs → `"reverses"`;
-/// - `|τ|·d < steady_ratio · peak` → `"steady"`;
-/// - `|ω₁| > |ω|` → `"speeds up"`, otherwise `"slows"`.
-///
-/// The axis part is the axis vector's dominant component (largest |a_i|) with the sign of
-/// `a_i · sign(ω + ½τd)` (the direction the body actually turns on average; the plane fit's axis sign is
-/// arbitrary): `"+x"`, `"-y"`, ... So: `"LeftKnee +x slows"`, `"Head -y steady"`, `"Spine holds"`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NewtonLabeller {
-    /// The body's name, first word of every label.
-    pub body: String,
-    /// Below this peak |angular velocity| (rad/frame) the body holds still.
-    pub hold_speed: f64,
-    /// Velocity change below this fraction of the peak speed is steady.
-    pub steady_ratio: f64,
-}
-
-impl NewtonLabeller {
-    /// Defaults: hold below 0.002 rad/frame (0.24 rad/s at 120 Hz), steady below a 20 % change.
-    pub fn new(body: impl Into<String>) -> Self {
-        NewtonLabeller { body: body.into(), hold_speed: 0.002, steady_ratio: 0.2 }
-    }
-}
-
-impl Labeller for NewtonLabeller {
-    fn label(&self, names: &[&str], values: &[f64]) -> String {
-        let get = |name: &str| names.iter().position(|&n| n == name).and_then(|i| values.get(i)).copied();
-        let (Some(omega), Some(tau), Some(ax), Some(ay), Some(az)) =
-            (get("omega"), get("tau"), get("axis_x"), get("axis_y"), get("axis_z"))
-        else {
-            return format!("{} {}", self.body, generic_label(names, values));
-        };
-        let d = get("duration").unwrap_or(1.0);
-        let end = omega + tau * d;
-        let peak = omega.abs().max(end.abs());
-        if peak.is_nan() || peak < self.hold_speed {
-            return format!("{} holds", self.body);
-        }
-        let verb = if omega.abs() >= self.hold_speed && end.abs() >= self.hold_speed && omega * end < 0.0 {
-            "reverses"
-        } else if (tau * d).abs() < self.steady_ratio * peak {
-            "steady"
-        } else if end.abs() > omega.abs() {
-            "speeds up"
-        } else {
-            "slows"
-        };
-        let axis = [('x', ax), ('y', ay), ('z', az)]
-            .into_iter()
-            .fold(('x', 0.0f64), |best, (c, a)| if a.abs() > best.1.abs() { (c, a) } else { best });
-        let mean = omega + 0.5 * tau * d;
-        let sign = if axis.1 * mean.signum() < 0.0 { '-' } else { '+' };
-        format!("{} {}{} {}", self.body, sign, axis.0, verb)
-    }
 }
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a tiny, fast, reproducible generator; enough for seeding k-means.
@@ -537,22 +474,6 @@ mod tests {
                 .symbols
                 .is_empty()
         );
-    }
-
-    #[test]
-    fn newton_labels_follow_the_documented_rule() {
-        let names = ["omega", "tau", "axis_x", "axis_y", "axis_z", "duration"];
-        let l = NewtonLabeller::new("LeftKnee");
-        // ω 0.05, τ −0.001 over 20 frames: ω₁ = 0.03 → slows; axis dominant x, positive mean velocity.
-        assert_eq!(l.label(&names, &[0.05, -0.001, 0.9, 0.1, -0.3, 20.0]), "LeftKnee +x slows");
-        // Negative rotation about +y that grows in magnitude: −y, speeds up.
-        assert_eq!(l.label(&names, &[-0.01, -0.001, 0.1, 0.8, 0.1, 20.0]), "LeftKnee -y speeds up");
-        // Same turn with the axis flipped: the plane fit's sign is arbitrary, the label is not.
-        assert_eq!(l.label(&names, &[0.01, 0.001, -0.1, -0.8, -0.1, 20.0]), "LeftKnee -y speeds up");
-        assert_eq!(l.label(&names, &[0.0005, 0.00001, 0.0, 0.0, 1.0, 10.0]), "LeftKnee holds");
-        assert_eq!(l.label(&names, &[0.02, -0.002, 0.0, 0.0, 1.0, 20.0]), "LeftKnee +z reverses");
-        assert_eq!(l.label(&names, &[0.02, 0.0001, 0.0, 0.0, 1.0, 10.0]), "LeftKnee +z steady");
-        assert_eq!(l.label(&["a"], &[1.0]), "LeftKnee a=1.000");
     }
 
     #[test]

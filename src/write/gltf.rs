@@ -369,22 +369,30 @@ impl GltfDocument {
 
     /// Adds `annotation` (the analysis of this very take) to the document:
     /// - `animations[0]` (the whole take, unchanged) gets `extras.mocapseg` = the whole [`Annotation`] and
-    ///   `extras.markers` = `{name: seconds}` on its own timeline: one `seg <k> <label>` at the start of
-    ///   every whole-body interval `k` (the first at 0 s; `<label>` is the symbol's label, else
-    ///   `s<symbol>`), and one per take event, `<context> <label> <n>` (`n` counts repeats of that context
-    ///   and label from 1, in time order; the context is left out when empty) at the event's time less
-    ///   `(first_frame - 1) / frame_rate`. Names are unique (a clash gets ` #2`, ` #3`).
-    /// - One clip ([`GltfDocument::add_clip`], accessor windows, every channel of the take) per episode
-    ///   occurrence, in the annotation's order: the whole-body sequence's episodes when it has any, else
-    ///   every body's. Named `<id>:<label>` (a body's: `<id>:<label> [<body>]`), a repeat of a name
-    ///   `<name> #2`, `#3`… With [`ClipMode::EpisodesAndSegments`], then one clip per whole-body interval,
-    ///   named like its marker. Each clip's `extras.mocapseg.clip` = `{kind ("episode" | "segment"), id
-    ///   (episode id or symbol), label, start_frame, end_frame (exclusive), start_time, end_time}` (times
-    ///   `frame / frame_rate`), plus `body` for a body's episode.
+    ///   `extras.markers` = `{name: seconds}` on its own timeline: one at the start of every whole-body
+    ///   activity and one at the start of every whole-body episode occurrence, named like its clip (below),
+    ///   and one per take event, `<context> <label> <n>` (`n` counts repeats of that context and label
+    ///   from 1, in time order; the context is left out when empty) at the event's time less
+    ///   `(first_frame - 1) / frame_rate`; `extras.marker_kinds` = `{name: "activity" | "episode" |
+    ///   "event"}` says which is which. Names are unique (a clash gets ` #2`, ` #3`).
+    /// - One clip ([`GltfDocument::add_clip`], accessor windows, every channel of the take) per activity
+    ///   occurrence (`whole_body.activities`), then one per episode occurrence, in the annotation's order:
+    ///   the whole-body sequence's episodes when it has any, else every body's. Named `<id>:<label>` (a
+    ///   body's episode: `<id>:<label> [<body>]`), a repeat of a name `<name> #2`, `#3`… With
+    ///   [`ClipMode::EpisodesAndSegments`], then one clip per whole-body interval, named `seg <k>
+    ///   <label>` (`<label>` is the symbol's label, else `s<symbol>`). Each clip's `extras.mocapseg.clip`
+    ///   = `{kind ("activity" | "episode" | "segment"), id (activity or episode id, or symbol), label,
+    ///   start_frame, end_frame (exclusive), start_time, end_time}` (times `frame / frame_rate`), plus
+    ///   `body` for a body's episode and `episodes` (ids) for an activity. Every clip and marker name is
+    ///   at most [`NAME_BYTES`] UTF-8 bytes (cut on a character boundary before the ` #n`), so that
+    ///   tools with Blender's 63-byte names keep them whole and distinct.
     /// - Each body's segments go to `extras.mocapseg.{body, segments, episodes}` of the joint node named
     ///   like the body (BVH bodies are joints); a body with no such joint (marker-set bodies) gets an empty
     ///   node of its own at the scene's root, named `body:<name>`, whose extras also list its `markers`
-    ///   and their `marker_nodes` (node indices; a label not found is left out).
+    ///   and their `marker_nodes` (node indices; a label not found is left out). The body's segment
+    ///   boundaries are that node's markers, in the style of the take's: `extras.markers` = `{"<k>
+    ///   <label>": seconds}` at the start of every segment `k` (`<label>` the segment's label, else
+    ///   `s<symbol>`, else nothing), unique and cut like the clip names.
     ///
     /// A take without an animation (no frames or nothing that moves) keeps the annotation in
     /// `scenes[0].extras.mocapseg.annotation` and gets no clip or marker. An annotation whose frame count
@@ -409,6 +417,28 @@ impl GltfDocument {
         let mut taken: std::collections::HashSet<String> =
             self.root.animations.iter().filter_map(|a| a.name.clone()).collect();
         let whole = annotation.whole_body.as_ref();
+        let mut markers = serde_json::Map::new();
+        let mut kinds = serde_json::Map::new();
+        let mut marker_names = std::collections::HashSet::new();
+        let mut mark = |base: &str, kind: &str, seconds: f64| {
+            let name = unique(&mut marker_names, base);
+            markers.insert(name.clone(), value!(seconds));
+            kinds.insert(name, value!(kind));
+        };
+
+        // Activity clips.
+        for a in whole.map(|w| w.activities.as_slice()).unwrap_or(&[]) {
+            let base = format!("{}:{}", a.id, a.label);
+            let name = unique(&mut taken, &base);
+            let index = self.add_clip(&name, a.start, a.end)?;
+            let clip = value!({
+                "kind": "activity", "id": a.id, "label": a.label, "episodes": a.episodes,
+                "start_frame": a.start, "end_frame": a.end,
+                "start_time": a.start as f64 / rate, "end_time": a.end as f64 / rate,
+            });
+            self.root.animations[index].extras = extras(value!({ "mocapseg": { "clip": clip } }));
+            mark(&base, "activity", a.start as f64 / rate);
+        }
         let interval_label = |k: usize| -> (Option<u32>, String) {
             let symbol = whole.and_then(|w| w.symbols.get(k).copied());
             let label = symbol
@@ -444,17 +474,16 @@ impl GltfDocument {
                 object.insert("body".into(), value!(b));
             }
             self.root.animations[index].extras = extras(value!({ "mocapseg": { "clip": clip } }));
+            if body.is_none() {
+                mark(&base, "episode", e.start as f64 / rate);
+            }
         }
 
-        // Segment clips and markers, from the whole-body intervals.
-        let mut markers = serde_json::Map::new();
-        let mut marker_names = std::collections::HashSet::new();
+        // Segment clips, from the whole-body intervals.
         for (k, &[start, end]) in whole.map(|w| w.intervals.as_slice()).unwrap_or(&[]).iter().enumerate() {
             let (symbol, label) = interval_label(k);
-            let name = unique(&mut marker_names, &format!("seg {k} {label}"));
-            markers.insert(name.clone(), value!(start as f64 / rate));
             if clips == ClipMode::EpisodesAndSegments {
-                let clip_name = unique(&mut taken, &name);
+                let clip_name = unique(&mut taken, &format!("seg {k} {label}"));
                 let index = self.add_clip(&clip_name, start, end)?;
                 let clip = value!({
                     "kind": "segment", "id": symbol, "label": label,
@@ -477,8 +506,7 @@ impl GltfDocument {
                 .filter(|p| !p.is_empty())
                 .collect::<Vec<_>>()
                 .join(" ");
-            let name = unique(&mut marker_names, &base);
-            markers.insert(name, value!(e.time - shift));
+            mark(&base, "event", e.time - shift);
         }
 
         let mut first = value!({ "mocapseg": document });
@@ -486,6 +514,7 @@ impl GltfDocument {
             && let Some(object) = first.as_object_mut()
         {
             object.insert("markers".into(), serde_json::Value::Object(markers));
+            object.insert("marker_kinds".into(), serde_json::Value::Object(kinds));
         }
         if let Some(animation) = self.root.animations.first_mut() {
             animation.extras = extras(first);
@@ -503,12 +532,25 @@ impl GltfDocument {
         let labels: Vec<&str> =
             take.markers.as_ref().map(|m| m.labels.iter().map(String::as_str).collect()).unwrap_or_default();
         let mut used = vec![false; self.joint_nodes.len()];
+        let rate = take.frame_rate;
         for body in &annotation.bodies {
             let payload = value!({
                 "body": body.name,
                 "segments": body.segments,
                 "episodes": body.episodes,
             });
+            let mut names = std::collections::HashSet::new();
+            let boundaries: serde_json::Map<String, serde_json::Value> = body
+                .segments
+                .iter()
+                .enumerate()
+                .map(|(k, g)| {
+                    let label =
+                        g.label.clone().or_else(|| g.symbol.map(|s| format!("s{s}"))).unwrap_or_default();
+                    let base = format!("{k} {label}");
+                    (unique(&mut names, base.trim_end()), value!(g.start as f64 / rate))
+                })
+                .collect();
             let joint = joint_names.iter().position(|&n| n == body.name).filter(|&j| !used[j]);
             if let Some((j, &node)) = joint.and_then(|j| self.joint_nodes.get(j).map(|n| (j, n))) {
                 used[j] = true;
@@ -518,6 +560,9 @@ impl GltfDocument {
                     (value.get_mut("mocapseg").and_then(|m| m.as_object_mut()), payload.as_object())
                 {
                     meta.extend(add.clone());
+                }
+                if let Some(object) = value.as_object_mut() {
+                    object.insert("markers".into(), serde_json::Value::Object(boundaries));
                 }
                 node.extras = extras(value);
                 continue;
@@ -536,7 +581,7 @@ impl GltfDocument {
             let index = Index::new(self.root.nodes.len() as u32);
             self.root.nodes.push(json::Node {
                 name: Some(format!("body:{}", body.name)),
-                extras: extras(value!({ "mocapseg": value })),
+                extras: extras(value!({ "mocapseg": value, "markers": boundaries })),
                 ..Default::default()
             });
             if let Some(scene) = self.root.scenes.first_mut() {
@@ -1284,12 +1329,26 @@ fn invalid(take: &Take, message: String) -> Error {
 }
 
 /// `base` if unused, else `base #2`, `base #3`…; the name returned is marked used.
+/// The longest clip or marker name the annotation writes, in UTF-8 bytes (Blender's name limit).
+pub const NAME_BYTES: usize = 63;
+
+/// `text` cut to at most `bytes` UTF-8 bytes on a character boundary.
+fn cut_bytes(text: &str, bytes: usize) -> &str {
+    let mut end = text.len().min(bytes);
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    &text[..end]
+}
+
+/// `base` cut to [`NAME_BYTES`], or, when taken, cut shorter and followed by ` #2`, ` #3`…
 fn unique(taken: &mut std::collections::HashSet<String>, base: &str) -> String {
-    let mut name = base.to_string();
+    let mut name = cut_bytes(base, NAME_BYTES).to_string();
     let mut n = 1;
     while taken.contains(&name) {
         n += 1;
-        name = format!("{base} #{n}");
+        let suffix = format!(" #{n}");
+        name = format!("{}{suffix}", cut_bytes(base, NAME_BYTES - suffix.len()));
     }
     taken.insert(name.clone());
     name
@@ -1772,7 +1831,15 @@ mod tests {
                 symbols: vec![1, 2, 1],
                 labels: std::collections::BTreeMap::from([(1, "up".to_string())]),
                 episodes: vec![episode(3, 0, 6, "walk"), episode(3, 3, 9, "walk"), episode(4, 2, 5, "walk")],
-                activities: Vec::new(),
+                activities: vec![crate::annotation::ActivityAnnotation {
+                    id: 0,
+                    start: 0,
+                    end: frames,
+                    start_time: 0.0,
+                    end_time: frames as f64 / 30.0,
+                    label: "walk".into(),
+                    episodes: vec![3, 4],
+                }],
             }),
             warnings: Vec::new(),
         }
@@ -1785,6 +1852,13 @@ mod tests {
         assert_eq!(unique(&mut taken, "a"), "a #2");
         assert_eq!(unique(&mut taken, "a"), "a #3");
         assert_eq!(unique(&mut taken, "take"), "take #2");
+        // Names stay within 63 bytes, cut on a character boundary, the number kept whole.
+        let long = "é".repeat(40);
+        let first = unique(&mut taken, &long);
+        assert_eq!(first, "é".repeat(31));
+        let second = unique(&mut taken, &long);
+        assert_eq!(second, format!("{} #2", "é".repeat(30)));
+        assert!(second.len() <= NAME_BYTES);
     }
 
     #[test]
@@ -1814,17 +1888,29 @@ mod tests {
         let j: serde_json::Value = serde_json::from_str(&text).unwrap();
         let names: Vec<&str> =
             j["animations"].as_array().unwrap().iter().map(|a| a["name"].as_str().unwrap()).collect();
-        assert_eq!(names, ["unit test", "3:walk", "3:walk #2", "4:walk", "seg 0 up", "seg 1 s2", "seg 2 up"]);
-        let clip = &j["animations"][2]["extras"]["mocapseg"]["clip"];
+        assert_eq!(
+            names,
+            ["unit test", "0:walk", "3:walk", "3:walk #2", "4:walk", "seg 0 up", "seg 1 s2", "seg 2 up"]
+        );
+        let activity = &j["animations"][1]["extras"]["mocapseg"]["clip"];
+        assert_eq!(
+            (activity["kind"].as_str(), activity["episodes"].clone()),
+            (Some("activity"), value!([3, 4]))
+        );
+        let clip = &j["animations"][3]["extras"]["mocapseg"]["clip"];
         assert_eq!(clip["start_frame"], 3);
         assert_eq!(clip["end_frame"], 9);
         assert_eq!(clip["kind"], "episode");
         assert_eq!(clip["start_time"].as_f64().unwrap(), 0.1);
-        assert_eq!(j["animations"][5]["extras"]["mocapseg"]["clip"]["id"], 2);
+        assert_eq!(j["animations"][6]["extras"]["mocapseg"]["clip"]["id"], 2);
+        // Markers: the activity, each whole-body episode occurrence, the events; never the intervals.
         let markers = j["animations"][0]["extras"]["markers"].as_object().unwrap();
-        assert_eq!(markers.len(), 6);
+        let kinds = &j["animations"][0]["extras"]["marker_kinds"];
+        assert_eq!(markers.len(), 7);
         let at = |name: &str| markers[name].as_f64().unwrap();
-        assert_eq!(at("seg 1 s2"), 0.1);
+        assert_eq!((at("0:walk"), kinds["0:walk"].as_str()), (0.0, Some("activity")));
+        assert_eq!((at("3:walk #2"), kinds["3:walk #2"].as_str()), (0.1, Some("episode")));
+        assert_eq!(kinds["Go 1"], "event");
         // Events: 1/3 s earlier on the animation's clock, counted per context and label in time order.
         assert!((at("Left Foot Strike 1") - (0.5 - 1.0 / 3.0)).abs() < 1e-12);
         assert!((at("Left Foot Strike 2") - (0.6 - 1.0 / 3.0)).abs() < 1e-12);

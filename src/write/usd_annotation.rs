@@ -37,6 +37,9 @@
 //! - **The whole-body sequence**, when present, as the same four attributes named
 //!   `mocapseg:wholeBody:*` on the root prim (`segment` is the interval's index, `primitive` the
 //!   symbol's label from `labels`); their `customData` is `mocapseg:body = "wholeBody"`, with no index.
+//!   Next to its episodes, in the same style, `int mocapseg:wholeBody:activity`: the id of the activity
+//!   (`whole_body.activities`) covering the frame, `-1` outside any, held between samples; written only
+//!   when there are activities.
 //!
 //! What it does not do: decide what the annotation says (segmentation and primitives are elsewhere), or
 //! write the file ([`super::usd`]). An annotation that does not fit the take (another frame count or rate,
@@ -147,6 +150,24 @@ pub fn annotation_extras(take: &Take, annotation: &Annotation) -> Result<UsdExtr
         let attributes =
             step_attributes("wholeBody", take.frames, &intervals, &seq.episodes, &custom).map_err(invalid)?;
         extras.root.attributes.extend(attributes);
+        if !seq.activities.is_empty() {
+            let ranges: Vec<(usize, usize, i32)> = seq
+                .activities
+                .iter()
+                .map(|a| Ok((a.start, a.end, to_i32(a.id as usize, "activity id")?)))
+                .collect::<std::result::Result<_, String>>()
+                .map_err(invalid)?;
+            extras.root.attributes.push(Attribute {
+                name: "mocapseg:wholeBody:activity".into(),
+                uniform: false,
+                default: None,
+                time_samples: steps(take.frames, &ranges, -1)
+                    .into_iter()
+                    .map(|(t, id)| (t as f64, Value::Int(id)))
+                    .collect(),
+                custom_data: custom,
+            });
+        }
     }
     Ok(extras)
 }
@@ -209,6 +230,10 @@ fn check_fits(take: &Take, a: &Annotation) -> std::result::Result<(), String> {
             range(&|| format!("whole body interval {k}"), *start, *end)?;
         }
         episodes("whole body", &seq.episodes)?;
+        for (k, a) in seq.activities.iter().enumerate() {
+            range(&|| format!("whole body activity {k}"), a.start, a.end)?;
+            to_i32(a.id as usize, "activity id")?;
+        }
     }
     Ok(())
 }
@@ -325,7 +350,7 @@ fn add_collection<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::annotation::{BodyAnnotation, SegmentAnnotation, Settings, VERSION};
+    use crate::annotation::{ActivityAnnotation, BodyAnnotation, SegmentAnnotation, Settings, VERSION};
     use crate::take::{Format, Markers, Source, UpAxis};
 
     #[test]
@@ -508,6 +533,42 @@ mod tests {
         assert!(x.skeleton.attributes.is_empty() && x.root.attributes.is_empty());
     }
 
+    fn activity(id: u32, start: usize, end: usize) -> ActivityAnnotation {
+        ActivityAnnotation {
+            id,
+            start,
+            end,
+            start_time: start as f64 / 50.0,
+            end_time: end as f64 / 50.0,
+            label: format!("activity {id}"),
+            episodes: vec![],
+        }
+    }
+
+    #[test]
+    fn activities_sit_next_to_the_episodes_as_held_ids() {
+        let t = take(10, &["A"]);
+        let mut a = doc(10, vec![("b", vec!["A"], vec![seg(0, 10, Some(1))])]);
+        a.whole_body = Some(SequenceAnnotation {
+            intervals: vec![[0, 10]],
+            symbols: vec![0],
+            labels: Default::default(),
+            episodes: vec![],
+            activities: vec![activity(3, 1, 4), activity(0, 4, 8), activity(3, 8, 10)],
+        });
+        let x = annotation_extras(&t, &a).unwrap();
+        let got =
+            x.root.attributes.iter().find(|a| a.name == "mocapseg:wholeBody:activity").expect("attribute");
+        let want: Vec<(f64, Value)> =
+            [(0, -1), (1, 3), (4, 0), (8, 3)].into_iter().map(|(t, v)| (t as f64, Value::Int(v))).collect();
+        assert_eq!(got.time_samples, want);
+        assert!(x.root.attributes.iter().any(|a| a.name == "mocapseg:wholeBody:episode"));
+        // Without activities there is no attribute.
+        a.whole_body.as_mut().unwrap().activities.clear();
+        let x = annotation_extras(&t, &a).unwrap();
+        assert!(!x.root.attributes.iter().any(|a| a.name == "mocapseg:wholeBody:activity"));
+    }
+
     #[test]
     fn annotations_that_do_not_fit_are_refused() {
         let t = take(4, &["A"]);
@@ -532,6 +593,15 @@ mod tests {
             activities: Vec::new(),
         });
         cases.push((a, "1 intervals but 0 symbols"));
+        let mut a = ok.clone();
+        a.whole_body = Some(SequenceAnnotation {
+            intervals: vec![[0, 4]],
+            symbols: vec![0],
+            labels: Default::default(),
+            episodes: vec![],
+            activities: vec![activity(7, 2, 5)],
+        });
+        cases.push((a, "activity 0: frames [2, 5)"));
         for (a, needle) in cases {
             let e = annotation_extras(&t, &a).unwrap_err().to_string();
             assert!(e.contains("t.c3d") && e.contains(needle), "{e}");

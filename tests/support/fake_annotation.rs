@@ -2,14 +2,16 @@
 //! fills one: every body (a BVH joint; for markers, runs of four consecutive markers) cut into
 //! fixed-length segments (a length that differs between bodies, so the whole-body intervals are the union
 //! of differing cuts), symbols by position, and whole-body episodes made of consecutive intervals: one
-//! that repeats (id 0, twice) and one that does not (id 1). The content means nothing; the shape is real.
+//! that repeats (id 0, twice) and one that does not (id 1), and three activities (walking, standing,
+//! walking: the repeat shares id 0). The content means nothing; the shape is real.
 //! Shared by `tests/gltf_annotated.rs` and `examples/blender_expect.rs`.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use mocapseg::Take;
 use mocapseg::annotation::{
-    Annotation, BodyAnnotation, EpisodeAnnotation, SegmentAnnotation, SequenceAnnotation, Settings, VERSION,
+    ActivityAnnotation, Annotation, BodyAnnotation, EpisodeAnnotation, SegmentAnnotation, SequenceAnnotation,
+    Settings, VERSION,
 };
 
 /// Bodies of the take: `(name, markers)`.
@@ -56,7 +58,7 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
                 error_linf: 0.0,
                 params: BTreeMap::from([("omega".to_string(), 0.5 + k as f64), ("tau".to_string(), 0.25)]),
                 symbol: Some(symbol),
-                label: Some(format!("{name} +{} slows", ["x", "y", "z"][symbol as usize])),
+                label: Some(format!("{name} swings {}", ["forward", "back", "left"][symbol as usize])),
             });
             cuts.insert(start);
             start = end;
@@ -114,6 +116,28 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
             episodes.push(again);
         }
     }
+    // Activities: walking, standing, walking again (the repeat shares id 0), each listing the episodes that
+    // start inside it.
+    let mut activities = Vec::new();
+    if n >= 8 {
+        let cuts = [0, intervals[n / 2][0], intervals[3 * n / 4][0], frames];
+        for (k, w) in cuts.windows(2).enumerate() {
+            let id = (k % 2) as u32;
+            activities.push(ActivityAnnotation {
+                id,
+                start: w[0],
+                end: w[1],
+                start_time: t(w[0]),
+                end_time: t(w[1]),
+                label: ["walking", "standing"][id as usize].into(),
+                episodes: episodes
+                    .iter()
+                    .filter(|e| w[0] <= e.start && e.start < w[1])
+                    .map(|e| e.id)
+                    .collect(),
+            });
+        }
+    }
     Annotation {
         version: VERSION,
         frame_rate: rate,
@@ -133,7 +157,7 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
             threshold: Some(1.5),
         },
         bodies: annotated,
-        whole_body: Some(SequenceAnnotation { intervals, symbols, labels, episodes, activities: Vec::new() }),
+        whole_body: Some(SequenceAnnotation { intervals, symbols, labels, episodes, activities }),
         warnings: Vec::new(),
     }
 }
