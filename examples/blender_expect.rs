@@ -88,11 +88,24 @@ fn main() -> anyhow::Result<()> {
     let stem = Path::new(input).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
 
     // Actions and strips: one clip per activity, then per episode occurrence, a repeated name numbered
-    // from #2 (the writer cuts names to 63 bytes; these are shorter, which the assert makes sure of).
+    // from #2, every name cut to 63 bytes on a character boundary before its number.
+    let cut = |text: &str, bytes: usize| -> String {
+        let mut end = text.len().min(bytes);
+        while !text.is_char_boundary(end) {
+            end -= 1;
+        }
+        text[..end].to_string()
+    };
     let numbered = |seen: &mut HashMap<String, usize>, base: String| -> String {
-        assert!(base.len() <= 56, "{base}: long enough to be cut");
-        let n = seen.entry(base.clone()).and_modify(|n| *n += 1).or_insert(1);
-        if *n == 1 { base } else { format!("{base} #{n}") }
+        let mut name = cut(&base, 63);
+        let mut n = 1;
+        while seen.contains_key(&name) {
+            n += 1;
+            let suffix = format!(" #{n}");
+            name = format!("{}{suffix}", cut(&base, 63 - suffix.len()));
+        }
+        seen.insert(name.clone(), 1);
+        name
     };
     let mut actions = vec![stem.clone()];
     let mut strips = Vec::new();
@@ -132,7 +145,8 @@ fn main() -> anyhow::Result<()> {
             let label = g.label.clone().or_else(|| g.symbol.map(|s| format!("s{s}"))).unwrap_or_default();
             let name = format!("{k} {label}");
             let name = numbered(&mut body_seen, name.trim_end().to_string());
-            let name = if name.contains(&body.name) { name } else { format!("{} {name}", body.name) };
+            let name =
+                if name.contains(&body.name) { name } else { cut(&format!("{} {name}", body.name), 63) };
             for owner in &owners {
                 pose_markers.push(json!({"owner": owner, "name": name, "frame": g.start}));
             }

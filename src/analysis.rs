@@ -420,6 +420,9 @@ fn annotate(
     };
     let mut body_symbols: Vec<Vec<u32>> = Vec::new();
     let mut body_labels: Vec<std::collections::BTreeMap<u32, String>> = Vec::new();
+    // How fast each body's primitives turn (peak rad/frame of the representative; 0 for other layouts),
+    // to name the liveliest body first.
+    let mut body_speeds: Vec<std::collections::BTreeMap<u32, f64>> = Vec::new();
     for (b, (s, names)) in segs.iter().zip(markers).enumerate() {
         let mut body = BodyAnnotation {
             name: s.body.clone(),
@@ -474,6 +477,9 @@ fn annotate(
                 g.symbol = Some(sym);
                 g.label = Some(label);
             }
+            body_speeds.push(
+                quantized.primitives.iter().map(|p| (p.symbol, peak_speed(&dims, &p.center))).collect(),
+            );
             body_symbols.push(quantized.symbols);
             body_labels.push(labels);
         }
@@ -498,16 +504,19 @@ fn annotate(
         let intervals: Vec<[usize; 2]> = wb.intervals.iter().map(|&(a, b)| [a, b]).collect();
         let mut labels = std::collections::BTreeMap::new();
         for (sym, tuple) in wb.tuples.iter().enumerate() {
-            // a whole-body symbol's label: the bodies that are not holding still
-            let moving: Vec<(&str, &str)> = tuple
+            // a whole-body symbol's label: the liveliest of the bodies that are not holding still
+            let mut moving: Vec<(f64, &str)> = tuple
                 .iter()
-                .zip(&body_labels)
-                .zip(&out.bodies)
-                .filter_map(|((s, l), b)| l.get(s).map(|l| (b.name.as_str(), l.as_str())))
+                .zip(body_labels.iter().zip(&body_speeds))
+                .filter_map(|(s, (l, v))| l.get(s).map(|l| (v.get(s).copied().unwrap_or(0.0), l.as_str())))
                 .filter(|(_, l)| !vocabulary::is_still(l))
                 .collect();
-            let names: Vec<&str> = moving.iter().map(|m| m.0).collect();
-            labels.insert(sym as u32, vocabulary::moving_bodies(&names, moving.first().map(|m| m.1)));
+            moving.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let label = match moving.first() {
+                None => vocabulary::moving_bodies(&[], None),
+                Some(top) => vocabulary::leading(top.1, moving.len() - 1),
+            };
+            labels.insert(sym as u32, label);
         }
         let mut episodes = match options.whole_body {
             WholeBodyEpisodes::Tuples => {
@@ -657,28 +666,41 @@ fn episodes_at(
         .collect()
 }
 
+/// The peak angular speed (rad/frame) of a newton primitive vector, max(|ω|, |ω + τd|); 0 for other layouts.
+fn peak_speed(names: &[&str], values: &[f64]) -> f64 {
+    let get = |n: &str| names.iter().position(|&x| x == n).and_then(|i| values.get(i)).copied();
+    match (get("omega"), get("tau")) {
+        (Some(w), Some(t)) => w.abs().max((w + t * get("duration").unwrap_or(1.0)).abs()),
+        _ => 0.0,
+    }
+}
+
 /// A whole-body episode's label: the bodies that move (a primitive that is not still) over at least half
-/// of its frames, most moving first ([`vocabulary::moving_bodies`]; one body alone: its own episode-style
-/// summary over those frames).
+/// of its frames, fastest first (frame-weighted mean of their segments' peak speed;
+/// [`vocabulary::moving_bodies`]; one body alone: its own episode-style summary over those frames).
 fn whole_body_episode_label(bodies: &[BodyAnnotation], start: usize, end: usize) -> String {
     let span = end.saturating_sub(start).max(1);
-    let mut moving: Vec<(usize, &str, String)> = Vec::new();
+    let mut moving: Vec<(f64, &str, String)> = Vec::new();
     for b in bodies {
         let mut parts: Vec<(&str, usize)> = Vec::new();
-        let mut frames = 0;
+        let (mut frames, mut speed) = (0, 0.0);
         for g in &b.segments {
             let overlap = g.end.min(end).saturating_sub(g.start.max(start));
             let label = g.label.as_deref().unwrap_or("?");
             if overlap > 0 && !vocabulary::is_still(label) {
                 frames += overlap;
                 parts.push((label, overlap));
+                let p = |n: &str| g.params.get(n).copied().unwrap_or(0.0);
+                let d = (g.end - g.start) as f64;
+                speed +=
+                    overlap as f64 * peak_speed(&["omega", "tau", "duration"], &[p("omega"), p("tau"), d]);
             }
         }
         if 2 * frames >= span {
-            moving.push((frames, b.name.as_str(), vocabulary::summary(&parts)));
+            moving.push((speed / frames.max(1) as f64, b.name.as_str(), vocabulary::summary(&parts)));
         }
     }
-    moving.sort_by_key(|m| std::cmp::Reverse(m.0));
+    moving.sort_by(|a, b| b.0.total_cmp(&a.0));
     let names: Vec<&str> = moving.iter().map(|m| m.1).collect();
     vocabulary::moving_bodies(&names, moving.first().map(|m| m.2.as_str()))
 }

@@ -150,9 +150,9 @@ pub struct SequenceAnnotation {
     pub intervals: Vec<[usize; 2]>,
     /// One symbol per interval.
     pub symbols: Vec<u32>,
-    /// The readable name of each distinct symbol, by symbol, at most 64 characters: the bodies that move
-    /// (whose primitive is not `holds still` or `stands`): `all hold still`, the one body's own label, or
-    /// `A, B and N more move`.
+    /// The readable name of each distinct symbol, by symbol, at most 64 characters: of the bodies that
+    /// move (whose primitive is not `holds still` or `stands`), the fastest one's label and how many others
+    /// move (`LeftLeg swings back then forward; 12 others move`), or `all hold still`.
     #[serde(default)]
     pub labels: BTreeMap<u32, String>,
     #[serde(default)]

@@ -334,6 +334,17 @@ pub fn summary(parts: &[(&str, usize)]) -> String {
     format!("{}{more}", fit(top, MAX_LABEL - more.chars().count()))
 }
 
+/// The label of a whole-body interval: the liveliest moving body's own label, then how many others move
+/// (`LeftLeg swings back then forward; 12 others move`), at most [`MAX_LABEL`] characters.
+pub fn leading(top: &str, others: usize) -> String {
+    let tail = match others {
+        0 => return fit(top, MAX_LABEL),
+        1 => "; 1 other moves".to_string(),
+        n => format!("; {n} others move"),
+    };
+    format!("{}{tail}", fit(top, MAX_LABEL - tail.chars().count()))
+}
+
 /// The label of a set of moving bodies, most moving first: `all hold still` when there is none, the one
 /// body's own label when there is one, else `A, B and N more move` with as many names as fit in
 /// [`MAX_LABEL`] characters (at least one, cut if need be).
@@ -459,6 +470,10 @@ mod tests {
         assert_eq!(moving_bodies(&["A", "B"], None), "A, B move");
         assert_eq!(moving_bodies(&["A"], Some("A swings up")), "A swings up");
         assert_eq!(moving_bodies(&[], None), "all hold still");
+        assert_eq!(leading("A swings up", 0), "A swings up");
+        assert_eq!(leading("A swings up", 1), "A swings up; 1 other moves");
+        let long = leading(&"B".repeat(80), 12);
+        assert!(long.chars().count() == MAX_LABEL && long.ends_with("…; 12 others move"), "{long}");
         assert!(is_still("root stands") && is_still("Hips holds still") && !is_still("Hips tips left"));
     }
 }
