@@ -15,7 +15,8 @@ use crate::segment::signal::{L2, Poly, Signal};
 use crate::segment::{self, Model, Request, Segmentation, Solver};
 use crate::understand::activities;
 use crate::understand::episodes::{self as ve, VotingExperts};
-use crate::understand::primitives::{self, Labeller, NewtonLabeller, Quantizer};
+use crate::understand::primitives::{self, Labeller, Quantizer};
+use crate::understand::vocabulary::{self, RotationLabeller};
 use crate::{Error, Result, Take};
 
 /// The cost model, by its command-line name.
@@ -192,6 +193,8 @@ struct BodyResult {
     bound: Option<(f64, String)>,
     /// The markers of the per-marker parameters (see [`param_map`]).
     fitted: Vec<String>,
+    /// The body's markers' mean position (for the labels' directions).
+    reach: Option<[f64; 3]>,
 }
 
 /// Analyses a take: every body segmented (in parallel), then primitives and episodes as asked.
@@ -391,7 +394,15 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
                 .filter_map(|i| b.marker_names.get(i).cloned())
                 .collect(),
         };
-        done.push(BodyResult { seg, markers: b.marker_names.clone(), frame: b.frame.clone(), bound, fitted });
+        let reach = mean_position(t);
+        done.push(BodyResult {
+            seg,
+            markers: b.marker_names.clone(),
+            frame: b.frame.clone(),
+            bound,
+            fitted,
+            reach,
+        });
     }
     if done.is_empty() {
         let why: Vec<&str> = warnings.iter().rev().map(|w| w.message.as_str()).take(2).collect();
@@ -403,7 +414,8 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
     }
     let segs: Vec<Segmentation> = done.iter().map(|d| d.seg.clone()).collect();
     let markers: Vec<Vec<String>> = done.iter().map(|d| d.markers.clone()).collect();
-    let mut annotation = annotate(take.frame_rate, take.frames, &segs, &markers, options)?;
+    let words = Orientation { left: take_left(take), reach: done.iter().map(|d| d.reach).collect() };
+    let mut annotation = annotate(take.frame_rate, take.frames, &segs, &markers, &words, options)?;
     for (body, d) in annotation.bodies.iter_mut().zip(&done) {
         body.frame = Some(d.frame.clone());
         if let Some((least, reason)) = &d.bound {
@@ -462,13 +474,62 @@ pub fn error_curves(
 /// the defaults finish on every file the readers read.
 pub fn nothing_to_segment(take: &Take, options: &Options, why: &str) -> Result<Annotation> {
     let plain = Options { episodes: None, primitives: None, ..options.clone() };
-    let mut a = annotate(take.frame_rate, take.frames, &[], &[], &plain)?;
+    let mut a = annotate(take.frame_rate, take.frames, &[], &[], &Orientation::default(), &plain)?;
     a.warnings.push(AnalysisWarning {
         body: None,
         kind: "nothing-to-segment".into(),
         message: why.to_string(),
     });
     Ok(a)
+}
+
+/// What the labels' directions need ([`vocabulary`]): the subject's left, and each body's children's mean
+/// position relative to its joint.
+#[derive(Debug, Clone, Default)]
+struct Orientation {
+    left: Option<[f64; 3]>,
+    reach: Vec<Option<[f64; 3]>>,
+}
+
+/// The subject's left from the take's paired names: a skeleton's joints at rest, else the markers at the
+/// first frame where at least half of them are seen.
+fn take_left(take: &Take) -> Option<[f64; 3]> {
+    if let Some(sk) = &take.skeleton {
+        let mut world: Vec<nalgebra::Vector3<f64>> = Vec::with_capacity(sk.joints.len());
+        for j in &sk.joints {
+            let base = j.parent.and_then(|p| world.get(p).copied()).unwrap_or_default();
+            world.push(base + j.offset);
+        }
+        let points: Vec<(&str, [f64; 3])> =
+            sk.joints.iter().zip(&world).map(|(j, p)| (j.name.as_str(), [p.x, p.y, p.z])).collect();
+        return vocabulary::left_from_pairs(&points);
+    }
+    let m = take.markers.as_ref()?;
+    let n = m.count();
+    let frames = take.frames.min(m.positions.len() / n.max(1));
+    let seen = |f: usize, i: usize| {
+        let k = m.index(f, i);
+        m.residuals.get(k).is_some_and(|r| *r >= 0.0) && m.positions[k].iter().all(|c| c.is_finite())
+    };
+    let f = (0..frames).find(|&f| 2 * (0..n).filter(|&i| seen(f, i)).count() >= n.max(1))?;
+    let points: Vec<(&str, [f64; 3])> = (0..n)
+        .filter(|&i| seen(f, i))
+        .map(|i| (m.labels[i].as_str(), m.positions[m.index(f, i)].map(f64::from)))
+        .collect();
+    vocabulary::left_from_pairs(&points)
+}
+
+/// A body's markers' mean position relative to its joint, over every valid sample.
+fn mean_position(t: &crate::bodies::BodyTrajectories) -> Option<[f64; 3]> {
+    let mut sum = [0.0; 3];
+    let mut n = 0usize;
+    for (p, _) in t.positions.iter().zip(&t.valid).filter(|(_, v)| **v) {
+        for k in 0..3 {
+            sum[k] += p[k];
+        }
+        n += 1;
+    }
+    (n > 0).then(|| sum.map(|x| x / n as f64))
 }
 
 /// Analyses a plain multichannel signal (CSV/NPY) as one body named "signal", with `l2` or `poly`.
@@ -496,7 +557,8 @@ pub fn analyse_signal(
     } else {
         signal.names.clone()
     };
-    let annotation = annotate(frame_rate, signal.frames, &[seg], &[channels], options)?;
+    let annotation =
+        annotate(frame_rate, signal.frames, &[seg], &[channels], &Orientation::default(), options)?;
     Ok((annotation, timings))
 }
 
@@ -557,33 +619,6 @@ fn primitive_vector(model: ModelChoice, params: &[f64], duration: usize) -> (Vec
     }
 }
 
-/// Labels for the translation model: whether the body stays or goes, and which way (world +Y up), from its
-/// mean velocity over the segment `v + ½·a·d` (metres per frame): below 0.5 mm per frame it stays.
-struct TranslationLabeller {
-    body: String,
-}
-
-impl Labeller for TranslationLabeller {
-    fn label(&self, names: &[&str], values: &[f64]) -> String {
-        let get =
-            |n: &str| names.iter().position(|&x| x == n).and_then(|i| values.get(i)).copied().unwrap_or(0.0);
-        let d = get("duration");
-        let v = [
-            get("vx") + 0.5 * get("ax") * d,
-            get("vy") + 0.5 * get("ay") * d,
-            get("vz") + 0.5 * get("az") * d,
-        ];
-        let horizontal = v[0].hypot(v[2]);
-        if horizontal.hypot(v[1]) < 5e-4 {
-            format!("{} stays", self.body)
-        } else if v[1].abs() > horizontal {
-            format!("{} {}", self.body, if v[1] > 0.0 { "rises" } else { "sinks" })
-        } else {
-            format!("{} travels", self.body)
-        }
-    }
-}
-
 /// Labels for models other than newton: the body and a few words on the motion.
 struct PlainLabeller {
     body: String,
@@ -592,11 +627,12 @@ struct PlainLabeller {
 impl Labeller for PlainLabeller {
     fn label(&self, names: &[&str], values: &[f64]) -> String {
         let get = |n: &str| names.iter().position(|&x| x == n).and_then(|i| values.get(i)).copied();
-        match (get("speed"), get("level"), get("duration")) {
-            (Some(s), _, Some(d)) => format!("{} moves {:.4} m/frame for {:.0} frames", self.body, s, d),
-            (_, Some(l), Some(d)) => format!("{} at {:.3} for {:.0} frames", self.body, l, d),
-            _ => format!("{} {}", self.body, primitives::generic_label(names, values)),
-        }
+        let phrase = match (get("speed"), get("level"), get("duration")) {
+            (Some(s), _, Some(d)) => format!("moves {:.4} m/frame for {:.0} frames", s, d),
+            (_, Some(l), Some(d)) => format!("at {:.3} for {:.0} frames", l, d),
+            _ => primitives::generic_label(names, values),
+        };
+        vocabulary::body_phrase(&self.body, &phrase)
     }
 }
 
@@ -606,6 +642,7 @@ fn annotate(
     frames: usize,
     segs: &[Segmentation],
     markers: &[Vec<String>],
+    words: &Orientation,
     options: &Options,
 ) -> Result<Annotation> {
     let seconds = |f: usize| if frame_rate > 0.0 { f as f64 / frame_rate } else { 0.0 };
@@ -648,7 +685,10 @@ fn annotate(
     };
     let mut body_symbols: Vec<Vec<u32>> = Vec::new();
     let mut body_labels: Vec<std::collections::BTreeMap<u32, String>> = Vec::new();
-    for (s, names) in segs.iter().zip(markers) {
+    // How fast each body's primitives turn (peak rad/frame of the representative; 0 for other layouts),
+    // to name the liveliest body first.
+    let mut body_speeds: Vec<std::collections::BTreeMap<u32, f64>> = Vec::new();
+    for (b, (s, names)) in segs.iter().zip(markers).enumerate() {
         // translation bodies take their own model whatever --model says
         let body_model = if s.model == "translation" { ModelChoice::Translation } else { options.model };
         let mut body = BodyAnnotation {
@@ -690,9 +730,14 @@ fn annotate(
             let q = fit_quantizer(q, dims.len());
             let labeller: Box<dyn Labeller> = match body_model {
                 ModelChoice::Newton | ModelChoice::NewtonDirect => {
-                    Box::new(NewtonLabeller::new(s.body.clone()))
+                    let reach = words.reach.get(b).copied().flatten();
+                    Box::new(RotationLabeller::new(s.body.clone()).oriented(words.left, reach))
                 }
-                ModelChoice::Translation => Box::new(TranslationLabeller { body: s.body.clone() }),
+                ModelChoice::Translation => Box::new(vocabulary::TranslationLabeller {
+                    body: s.body.clone(),
+                    frame_rate,
+                    left: words.left,
+                }),
                 _ => Box::new(PlainLabeller { body: s.body.clone() }),
             };
             let quantized = primitives::quantize(&vectors, &q, &dims, labeller.as_ref())?;
@@ -704,6 +749,9 @@ fn annotate(
                 g.symbol = Some(sym);
                 g.label = Some(label);
             }
+            body_speeds.push(
+                quantized.primitives.iter().map(|p| (p.symbol, peak_speed(&dims, &p.center))).collect(),
+            );
             body_symbols.push(quantized.symbols);
             body_labels.push(labels);
         }
@@ -728,17 +776,21 @@ fn annotate(
         let intervals: Vec<[usize; 2]> = wb.intervals.iter().map(|&(a, b)| [a, b]).collect();
         let mut labels = std::collections::BTreeMap::new();
         for (sym, tuple) in wb.tuples.iter().enumerate() {
-            // a whole-body symbol's label: the bodies that are not holding still
-            let moving: Vec<&str> = tuple
+            // a whole-body symbol's label: the liveliest of the bodies that are not holding still
+            let mut moving: Vec<(f64, &str)> = tuple
                 .iter()
-                .zip(&body_labels)
-                .filter_map(|(s, l)| l.get(s).map(String::as_str))
-                .filter(|l| !l.ends_with("holds"))
+                .zip(body_labels.iter().zip(&body_speeds))
+                .filter_map(|(s, (l, v))| l.get(s).map(|l| (v.get(s).copied().unwrap_or(0.0), l.as_str())))
+                .filter(|(_, l)| !vocabulary::is_still(l))
                 .collect();
-            let label = if moving.is_empty() { "all hold".to_string() } else { moving.join(", ") };
+            moving.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let label = match moving.first() {
+                None => vocabulary::moving_bodies(&[], None),
+                Some(top) => vocabulary::leading(top.1, moving.len() - 1),
+            };
             labels.insert(sym as u32, label);
         }
-        let episodes = match options.whole_body {
+        let mut episodes = match options.whole_body {
             WholeBodyEpisodes::Tuples => {
                 let (episodes, w, t) = find_episodes(voting, &wb.symbols, &intervals, &labels, frame_rate);
                 window_used = window_used.or(w);
@@ -754,6 +806,9 @@ fn annotate(
                 episodes_at(&wb.symbols, &cuts, &intervals, &labels, frame_rate)
             }
         };
+        for e in &mut episodes {
+            e.label = whole_body_episode_label(&out.bodies, e.start, e.end);
+        }
         out.settings.window = window_used.or(Some(voting.window));
         out.settings.threshold = threshold_used.map(|t| t as f64);
         let activities =
@@ -876,13 +931,12 @@ fn episodes_at(
         .filter_map(|e| {
             let start = intervals.get(e.start)?[0];
             let end = intervals.get(e.end.checked_sub(1)?)?[1];
-            let mut names: Vec<&str> = Vec::new();
-            for s in &e.symbols {
-                let l = labels.get(s).map(String::as_str).unwrap_or("?");
-                if names.last() != Some(&l) {
-                    names.push(l);
-                }
-            }
+            let parts: Vec<(&str, usize)> = (e.start..e.end)
+                .filter_map(|k| {
+                    let l = labels.get(symbols.get(k)?).map(String::as_str).unwrap_or("?");
+                    Some((l, intervals.get(k).map_or(1, |i| i[1] - i[0])))
+                })
+                .collect();
             Some(EpisodeAnnotation {
                 id: e.id,
                 start,
@@ -890,10 +944,49 @@ fn episodes_at(
                 start_time: seconds(start),
                 end_time: seconds(end),
                 symbols: e.symbols,
-                label: names.join(" / "),
+                label: vocabulary::summary(&parts),
             })
         })
         .collect()
+}
+
+/// The peak angular speed (rad/frame) of a newton primitive vector, max(|ω|, |ω + τd|); 0 for other layouts.
+fn peak_speed(names: &[&str], values: &[f64]) -> f64 {
+    let get = |n: &str| names.iter().position(|&x| x == n).and_then(|i| values.get(i)).copied();
+    match (get("omega"), get("tau")) {
+        (Some(w), Some(t)) => w.abs().max((w + t * get("duration").unwrap_or(1.0)).abs()),
+        _ => 0.0,
+    }
+}
+
+/// A whole-body episode's label: the bodies that move (a primitive that is not still) over at least half
+/// of its frames, fastest first (frame-weighted mean of their segments' peak speed;
+/// [`vocabulary::moving_bodies`]; one body alone: its own episode-style summary over those frames).
+fn whole_body_episode_label(bodies: &[BodyAnnotation], start: usize, end: usize) -> String {
+    let span = end.saturating_sub(start).max(1);
+    let mut moving: Vec<(f64, &str, String)> = Vec::new();
+    for b in bodies {
+        let mut parts: Vec<(&str, usize)> = Vec::new();
+        let (mut frames, mut speed) = (0, 0.0);
+        for g in &b.segments {
+            let overlap = g.end.min(end).saturating_sub(g.start.max(start));
+            let label = g.label.as_deref().unwrap_or("?");
+            if overlap > 0 && !vocabulary::is_still(label) {
+                frames += overlap;
+                parts.push((label, overlap));
+                let p = |n: &str| g.params.get(n).copied().unwrap_or(0.0);
+                let d = (g.end - g.start) as f64;
+                speed +=
+                    overlap as f64 * peak_speed(&["omega", "tau", "duration"], &[p("omega"), p("tau"), d]);
+            }
+        }
+        if 2 * frames >= span {
+            moving.push((speed / frames.max(1) as f64, b.name.as_str(), vocabulary::summary(&parts)));
+        }
+    }
+    moving.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let names: Vec<&str> = moving.iter().map(|m| m.1).collect();
+    vocabulary::moving_bodies(&names, moving.first().map(|m| m.2.as_str()))
 }
 
 #[cfg(test)]

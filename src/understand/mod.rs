@@ -7,6 +7,8 @@
 //! - [`activities`]: the level above episodes: stretches of the take where the same movements recur,
 //!   cut where behaviour changes (an exact penalised partition of per-window segment statistics), with
 //!   recurring activities sharing an id.
+//! - [`vocabulary`]: the words of every label (primitives, episodes, whole-body intervals), at most 64
+//!   characters each.
 //! - [`text`]: the same code on text, where the spaces are the truth: how its accuracy is measured
 //!   (boundary precision, recall, F).
 //!
@@ -17,6 +19,7 @@ pub mod activities;
 pub mod episodes;
 pub mod primitives;
 pub mod text;
+pub mod vocabulary;
 
 pub use episodes::{Episode, Mode, VotingExperts, episodes};
 pub use primitives::Primitive;
