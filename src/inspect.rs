@@ -134,6 +134,8 @@ pub fn render_text(s: &Summary) -> String {
     let format = match s.format {
         Format::Bvh => "BVH",
         Format::C3d => "C3D",
+        Format::Trc => "TRC",
+        Format::Acclaim => "ASF/AMC",
     };
     let _ = writeln!(
         o,

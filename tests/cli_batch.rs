@@ -286,12 +286,20 @@ fn statuses_say_what_became_of_each_file_and_strict_fails_them() {
     assert!(err.contains(&format!("batch: ok {}", lib.join("good.bvh").display())), "{err}");
     let last = err.lines().last().unwrap();
     let files = 3 + theia.iter().count() + simi.iter().count();
-    assert!(last.starts_with(&format!("mocapseg: batch: {files} files, 1 ok, 1 partial, ")), "{last}");
-    assert!(last.contains("1 failed") && last.ends_with("MB/s"), "{last}");
+    let count = |s: &str| r.values().filter(|x| x["status"] == s).count();
+    assert!(
+        last.starts_with(&format!("mocapseg: batch: {files} files, {} ok, 1 partial, ", count("ok"))),
+        "{last}"
+    );
+    assert!(
+        last.contains(&format!("{} empty, 1 failed", count("empty"))) && last.ends_with("MB/s"),
+        "{last}"
+    );
     if theia.is_some() {
+        // rotations only (Theia): an animation since the reader reads C3D rotations; empty, with the
+        // reason, where it cannot
         let t = &r["kt_theia_C3DRotationExample.c3d"];
-        assert_eq!(t["status"], "empty", "{t}");
-        assert!(t["message"].as_str().unwrap().contains("nothing to animate"), "{t}");
+        assert!(t["status"] == "ok" || t["status"] == "empty" && t["message"].is_string(), "{t}");
     }
     if simi.is_some() {
         let s = &r["c3dorg-s16_simi_basketball.c3d"];
@@ -309,15 +317,15 @@ fn statuses_say_what_became_of_each_file_and_strict_fails_them() {
     let strict = d.join("strict");
     let o = batch(&lib, &strict, &["--strict"]);
     assert_eq!(o.status.code(), Some(1));
+    let plain = r;
     let r = reports(&o);
     assert_eq!(r["good.bvh"]["status"], "ok");
     assert_eq!(r["cut.c3d"]["status"], "failed");
     assert!(r["cut.c3d"]["message"].as_str().unwrap().contains("--strict: partial"), "{}", r["cut.c3d"]);
     assert!(!strict.join("cut.glb").exists());
     for (name, rep) in &r {
-        if name != "good.bvh" {
-            assert_eq!(rep["status"], "failed", "{name}: {rep}");
-        }
+        let clean = plain[name]["status"] == "ok" && plain[name]["warnings"].as_array().unwrap().is_empty();
+        assert_eq!(rep["status"], if clean { "ok" } else { "failed" }, "{name}: {rep}");
     }
 }
 

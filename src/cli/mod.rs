@@ -23,8 +23,8 @@ use values::{at_least_1, non_negative, positive, shard, window};
 use mocapseg::read::ReadOptions;
 use mocapseg::take::UpAxis;
 
-/// mocapseg: motion capture (C3D, BVH) in; optimal segmentation, motion primitives and episodes; annotated
-/// glTF / GLB, USD, BVH and C3D out.
+/// mocapseg: motion capture (C3D, BVH, TRC, ASF/AMC) in; optimal segmentation, motion primitives and episodes; annotated
+/// glTF / GLB, USD, BVH, C3D and TRC out.
 #[derive(Debug, Parser)]
 #[command(name = "mocapseg", version, about, long_about = None)]
 pub struct Cli {
@@ -38,7 +38,8 @@ pub enum Command {
     ///
     /// Example: mocapseg inspect samples/c3dorg-s03_gait-pig.c3d --json
     Inspect(InspectArgs),
-    /// Convert a capture; the output format follows OUTPUT's extension (.glb, .gltf, .usda, .bvh, .c3d).
+    /// Convert a capture; the output format follows OUTPUT's extension (.glb, .gltf, .usda, .bvh, .c3d,
+    /// .trc).
     ///
     /// Example: mocapseg convert samples/xia_angry_13_000.bvh -o out.glb
     Convert(ConvertArgs),
@@ -49,7 +50,7 @@ pub enum Command {
     ///
     /// Example: mocapseg segment samples/xia_angry_13_000.bvh --model newton --segments 6 --json
     Segment(SegmentArgs),
-    /// Convert many captures (files or folders, searched for .bvh and .c3d), every core busy; a bad file
+    /// Convert many captures (files or folders, searched for .bvh, .c3d and .trc), every core busy; a bad file
     /// is reported in one line and the rest go on. Exit 1 if any failed.
     ///
     /// Example: mocapseg batch ../mocap-library -o converted --to glb --shard 3/8
@@ -99,6 +100,10 @@ pub struct InputArgs {
     /// foot), recorded in the output's metadata as unit_origin "guess".
     #[arg(long, value_name = "UNIT")]
     pub bvh_unit: Option<String>,
+    /// The ASF skeleton of an AMC motion (default: the .asf beside it with the same subject prefix, e.g.
+    /// cmu_01_01.amc -> cmu_01.asf).
+    #[arg(long, value_name = "PATH")]
+    pub asf: Option<PathBuf>,
     /// The source's up axis, overriding what the file says (C3D: POINT:X_SCREEN/Y_SCREEN, default z;
     /// BVH: y).
     #[arg(long, value_enum)]
@@ -123,7 +128,11 @@ pub enum UpArg {
 
 impl InputArgs {
     pub fn read_options(&self) -> ReadOptions {
-        ReadOptions { bvh_unit: self.bvh_unit.clone(), c3d_ignore_residual: self.ignore_residual }
+        ReadOptions {
+            bvh_unit: self.bvh_unit.clone(),
+            c3d_ignore_residual: self.ignore_residual,
+            asf: self.asf.clone(),
+        }
     }
 
     /// Usage errors of the reading options alone (before any file is read).
@@ -146,8 +155,8 @@ impl InputArgs {
             Format::C3d if self.bvh_unit.is_some() => Err(usage(format!(
                 "--bvh-unit applies to BVH files; {p} is a C3D file, which states its unit"
             ))),
-            Format::Bvh if self.ignore_residual => Err(usage(format!(
-                "--ignore-residual applies to C3D files; {p} is a BVH file, which has no residuals"
+            f if f != Format::C3d && self.ignore_residual => Err(usage(format!(
+                "--ignore-residual applies to C3D files; {p} is not one (it has no residuals)"
             ))),
             _ => Ok(()),
         }
@@ -175,7 +184,7 @@ impl InputArgs {
 
 #[derive(Debug, Args)]
 pub struct InspectArgs {
-    /// A .c3d or .bvh file.
+    /// A capture file (.c3d, .bvh, .trc, .amc, .asf).
     pub file: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -186,9 +195,9 @@ pub struct InspectArgs {
 
 #[derive(Debug, Args)]
 pub struct ConvertArgs {
-    /// A .c3d or .bvh file.
+    /// A capture file (.c3d, .bvh, .trc, .amc, .asf).
     pub input: PathBuf,
-    /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh or .c3d.
+    /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh, .c3d or .trc.
     #[arg(short, long)]
     pub output: PathBuf,
     #[command(flatten)]
@@ -283,14 +292,14 @@ pub struct AnalysisArgs {
 
 #[derive(Debug, Args)]
 pub struct BatchArgs {
-    /// Files or folders (searched recursively for .bvh and .c3d).
+    /// Files or folders (searched recursively for .bvh, .c3d and .trc).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output folder; each input's path below its folder argument is kept.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Output format.
-    #[arg(long, default_value = "glb", value_parser = ["glb", "gltf", "usda", "bvh", "c3d"])]
+    #[arg(long, default_value = "glb", value_parser = ["glb", "gltf", "usda", "bvh", "c3d", "trc"])]
     pub to: String,
     /// Convert only shard I of N (1-based) of the sorted file list, e.g. for a cluster job array; `auto`
     /// reads the array index and size of Slurm, Kubernetes Indexed Jobs, AWS Batch or SGE from the

@@ -8,8 +8,11 @@ use std::path::Path;
 use crate::take::Format;
 use crate::{Error, Result, Take};
 
+pub mod acclaim;
 pub mod bvh;
 pub mod c3d;
+pub mod c3d_rotation;
+pub mod trc;
 
 /// Options a reader needs from the user.
 #[derive(Debug, Clone, Default)]
@@ -19,6 +22,8 @@ pub struct ReadOptions {
     pub bvh_unit: Option<String>,
     /// C3D: read samples flagged invalid as valid points (see [`c3d::Options::ignore_residual`]).
     pub c3d_ignore_residual: bool,
+    /// The ASF skeleton of an AMC motion; `None` looks beside the AMC ([`acclaim::asf_beside`]).
+    pub asf: Option<std::path::PathBuf>,
 }
 
 impl ReadOptions {
@@ -27,9 +32,9 @@ impl ReadOptions {
     }
 }
 
-/// Reads a C3D or BVH file into a Take.
+/// Reads a capture (C3D, BVH, TRC, ASF/AMC) into a Take.
 pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
-    if has_extension(path, "c3d") {
+    if sniff_file(path)? == Some(Format::C3d) {
         return c3d::open_with(path, &options.c3d()); // streams the data: peak memory near the Take's size
     }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
@@ -42,9 +47,11 @@ pub fn read_bytes(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Ta
     match detect(path, bytes) {
         Some(Format::Bvh) => bvh::read(path, bytes, options),
         Some(Format::C3d) => c3d::read_with(path, bytes, &options.c3d()),
+        Some(Format::Trc) => trc::read(path, bytes),
+        Some(Format::Acclaim) => read_acclaim(path, bytes, options),
         _ => Err(Error::Unsupported {
             file: path.to_path_buf(),
-            message: format!("not a C3D or BVH file ({} bytes)", bytes.len()),
+            message: format!("not a C3D, BVH, TRC, ASF or AMC file ({} bytes)", bytes.len()),
         }),
     }
 }
@@ -60,14 +67,47 @@ pub fn detect(path: &Path, bytes: &[u8]) -> Option<Format> {
     if bytes.len() >= 512 && bytes.get(1) == Some(&0x50) {
         return Some(Format::C3d);
     }
+    if trc::sniff(bytes) {
+        return Some(Format::Trc);
+    }
+    if acclaim::sniff(bytes).is_some() {
+        return Some(Format::Acclaim);
+    }
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
     match ext.as_deref() {
         Some("bvh") => Some(Format::Bvh),
         Some("c3d") => Some(Format::C3d),
+        Some("trc") => Some(Format::Trc),
+        Some("asf" | "amc") => Some(Format::Acclaim),
         _ => None,
     }
 }
 
-fn has_extension(path: &Path, ext: &str) -> bool {
-    path.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext))
+/// An ASF (the skeleton alone, its rest pose) or an AMC with its ASF (`options.asf`, else the one beside it).
+fn read_acclaim(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Take> {
+    let amc = match acclaim::sniff(bytes) {
+        Some(kind) => kind == acclaim::Kind::Amc,
+        None => path.extension().is_some_and(|e| e.eq_ignore_ascii_case("amc")),
+    };
+    if !amc {
+        return acclaim::read_asf(path, bytes);
+    }
+    let Some(asf) = options.asf.clone().or_else(|| acclaim::asf_beside(path)) else {
+        return Err(Error::Unsupported {
+            file: path.to_path_buf(),
+            message: "an AMC needs its ASF skeleton: none found beside it (same subject prefix, e.g. 01_02.amc -> 01.asf); give one with --asf PATH".into(),
+        });
+    };
+    let asf_bytes = std::fs::read(&asf).map_err(|e| Error::io(&asf, e))?;
+    acclaim::read_amc(&asf, &asf_bytes, path, bytes)
+}
+
+/// The format of a file on disk from its first 512 bytes (content first, then extension), without
+/// reading the rest.
+fn sniff_file(path: &Path) -> Result<Option<Format>> {
+    use std::io::Read;
+    let mut head = Vec::with_capacity(512);
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    file.take(512).read_to_end(&mut head).map_err(|e| Error::io(path, e))?;
+    Ok(detect(path, &head))
 }
