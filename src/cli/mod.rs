@@ -156,8 +156,8 @@ impl InputArgs {
     pub fn read_options(&self) -> ReadOptions {
         ReadOptions {
             bvh_unit: self.bvh_unit.clone(),
-            asf: self.asf.clone(),
             c3d_ignore_residual: self.ignore_residual,
+            asf: self.asf.clone(),
         }
     }
 
@@ -181,8 +181,8 @@ impl InputArgs {
             Format::C3d if self.bvh_unit.is_some() => Err(usage(format!(
                 "--bvh-unit applies to BVH files; {p} is a C3D file, which states its unit"
             ))),
-            Format::Bvh if self.ignore_residual => Err(usage(format!(
-                "--ignore-residual applies to C3D files; {p} is a BVH file, which has no residuals"
+            f if f != Format::C3d && self.ignore_residual => Err(usage(format!(
+                "--ignore-residual applies to C3D files; {p} is not one (it has no residuals)"
             ))),
             Format::Trc | Format::Acclaim if self.bvh_unit.is_some() => Err(usage(format!(
                 "--bvh-unit applies to BVH files; {p} is not one (its unit comes from the file)"
