@@ -13,6 +13,7 @@ use crate::bodies::{self, BodyKind, MarkerSet, RigidBody};
 use crate::segment::cost::{Constraints, Cost};
 use crate::segment::signal::{L2, Poly, Signal};
 use crate::segment::{self, Model, Request, Segmentation, Solver};
+use crate::understand::activities;
 use crate::understand::episodes::{self as ve, VotingExperts};
 use crate::understand::primitives::{self, Labeller, Quantizer};
 use crate::understand::vocabulary::{self, RotationLabeller};
@@ -408,6 +409,41 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
     Ok((annotation, timings))
 }
 
+/// The error–K curve of every body an annotation of this take has (by name), up to the K that `kmax`
+/// gives for the body's annotation ([`segment::error_curve`]), with the body's own model as
+/// [`analyse_take`] picks it. One K-link pass per body, bodies in parallel, in the annotation's order. For
+/// the report page, which shows how the error falls with K and where the chosen K sits.
+pub fn error_curves(
+    take: &Take,
+    options: &Options,
+    annotation: &Annotation,
+    kmax: impl Fn(&BodyAnnotation) -> usize + Sync,
+) -> Result<Vec<segment::ErrorCurve>> {
+    use rayon::prelude::*;
+    let rotation_model = match options.model {
+        ModelChoice::Linear => Model::Linear,
+        ModelChoice::NewtonDirect => Model::NewtonDirect,
+        _ => Model::Newton,
+    };
+    let request = request(options, take.frames);
+    let bodies = take_bodies(take, &options.bodies).bodies;
+    annotation
+        .bodies
+        .par_iter()
+        .filter_map(|a| bodies.iter().find(|(b, _)| b.name == a.name).map(|bt| (a, bt)))
+        .map(|(a, (b, t))| {
+            let kmax = kmax(a).min(take.frames / request.constraints.min().max(1)).max(1);
+            let model = match b.kind {
+                BodyKind::Rotation => rotation_model,
+                BodyKind::Translation => Model::Translation,
+            };
+            segment::error_curve(b, t, model, kmax, request.constraints).map_err(|e| {
+                Error::Invalid(format!("{}: body {}: error curve: {e}", take.source.file_name, b.name))
+            })
+        })
+        .collect()
+}
+
 /// The annotation of a take with nothing to segment (no skeleton or markers, none that moves, no
 /// frames): no bodies, and the reason as its one warning. What `segment` prints for such a take, so that
 /// the defaults finish on every file the readers read.
@@ -750,13 +786,10 @@ fn annotate(
         }
         out.settings.window = window_used.or(Some(voting.window));
         out.settings.threshold = threshold_used.map(|t| t as f64);
-        out.whole_body = Some(SequenceAnnotation {
-            intervals,
-            symbols: wb.symbols,
-            labels,
-            episodes,
-            activities: Vec::new(),
-        });
+        let activities =
+            activities::activities(&out.bodies, &episodes, frames, frame_rate, &Default::default());
+        out.whole_body =
+            Some(SequenceAnnotation { intervals, symbols: wb.symbols, labels, episodes, activities });
     }
     Ok(out)
 }

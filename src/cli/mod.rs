@@ -4,6 +4,7 @@ mod batch;
 mod convert;
 mod episodes;
 mod inspect;
+mod report;
 mod segment;
 
 use std::path::PathBuf;
@@ -14,8 +15,8 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use mocapseg::read::ReadOptions;
 use mocapseg::take::UpAxis;
 
-/// mocapseg: motion capture (C3D, BVH) in; optimal segmentation, motion primitives and episodes; annotated
-/// glTF / GLB, USD, BVH and C3D out.
+/// mocapseg: motion capture (C3D, BVH, TRC, ASF/AMC) in; optimal segmentation, motion primitives and episodes; annotated
+/// glTF / GLB, USD, BVH, C3D and TRC out.
 #[derive(Debug, Parser)]
 #[command(name = "mocapseg", version, about, long_about = None)]
 pub struct Cli {
@@ -29,7 +30,8 @@ pub enum Command {
     ///
     /// Example: mocapseg inspect samples/c3dorg-s03_gait-pig.c3d --json
     Inspect(InspectArgs),
-    /// Convert a capture; the output format follows OUTPUT's extension (.glb, .gltf, .usda, .bvh, .c3d).
+    /// Convert a capture; the output format follows OUTPUT's extension (.glb, .gltf, .usda, .bvh, .c3d,
+    /// .trc).
     ///
     /// Example: mocapseg convert samples/xia_angry_13_000.bvh -o out.glb
     Convert(ConvertArgs),
@@ -40,7 +42,7 @@ pub enum Command {
     ///
     /// Example: mocapseg segment samples/xia_angry_13_000.bvh --model newton --segments 6 --json
     Segment(SegmentArgs),
-    /// Convert many captures (files or folders, searched for .bvh and .c3d), every core busy; a bad file
+    /// Convert many captures (files or folders, searched for .bvh, .c3d and .trc), every core busy; a bad file
     /// is reported in one line and the rest go on. Exit 1 if any failed.
     ///
     /// Example: mocapseg batch ../mocap-library -o converted --to glb --shard 3/8
@@ -51,6 +53,31 @@ pub enum Command {
     ///
     /// Example: mocapseg episodes --text ../shared/data/text/br87.txt --score
     Episodes(EpisodesArgs),
+    /// Write one self-contained HTML page (no network needed) that plays the take with its segments,
+    /// episodes and activities: a 3-D view, a timeline, error plots and gaps. Episodes are found unless
+    /// --no-episodes; the other options are those of `segment`.
+    ///
+    /// Example: mocapseg report samples/xia_angry_13_000.bvh -o report.html --svg timeline.svg
+    Report(ReportArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// A .c3d or .bvh file.
+    pub input: PathBuf,
+    /// The HTML page to write.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Also write a static SVG timeline (bodies × segments, episodes, activities, events).
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// Do not find episodes (nor primitives, unless --codebook or --quant-step asks: boxes are then grey).
+    #[arg(long)]
+    pub no_episodes: bool,
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+    #[command(flatten)]
+    pub read: InputArgs,
 }
 
 #[derive(Debug, Args)]
@@ -90,6 +117,10 @@ pub struct InputArgs {
     /// foot), recorded in the output's metadata as unit_origin "guess".
     #[arg(long, value_name = "UNIT")]
     pub bvh_unit: Option<String>,
+    /// The ASF skeleton of an AMC motion (default: the .asf beside it with the same subject prefix, e.g.
+    /// cmu_01_01.amc -> cmu_01.asf).
+    #[arg(long, value_name = "PATH")]
+    pub asf: Option<PathBuf>,
     /// The source's up axis, overriding what the file says (C3D: POINT:X_SCREEN/Y_SCREEN, default z;
     /// BVH: y).
     #[arg(long, value_enum)]
@@ -110,7 +141,7 @@ pub enum UpArg {
 
 impl InputArgs {
     pub fn read_options(&self) -> ReadOptions {
-        ReadOptions { bvh_unit: self.bvh_unit.clone() }
+        ReadOptions { bvh_unit: self.bvh_unit.clone(), asf: self.asf.clone() }
     }
 
     /// Reads the file and applies the requested transforms.
@@ -135,7 +166,7 @@ impl InputArgs {
 
 #[derive(Debug, Args)]
 pub struct InspectArgs {
-    /// A .c3d or .bvh file.
+    /// A capture file (.c3d, .bvh, .trc, .amc, .asf).
     pub file: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -146,9 +177,9 @@ pub struct InspectArgs {
 
 #[derive(Debug, Args)]
 pub struct ConvertArgs {
-    /// A .c3d or .bvh file.
+    /// A capture file (.c3d, .bvh, .trc, .amc, .asf).
     pub input: PathBuf,
-    /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh or .c3d.
+    /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh, .c3d or .trc.
     #[arg(short, long)]
     pub output: PathBuf,
     #[command(flatten)]
@@ -242,14 +273,14 @@ pub struct AnalysisArgs {
 
 #[derive(Debug, Args)]
 pub struct BatchArgs {
-    /// Files or folders (searched recursively for .bvh and .c3d).
+    /// Files or folders (searched recursively for .bvh, .c3d and .trc).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output folder; each input's path below its folder argument is kept.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Output format.
-    #[arg(long, default_value = "glb", value_parser = ["glb", "gltf", "usda", "bvh", "c3d"])]
+    #[arg(long, default_value = "glb", value_parser = ["glb", "gltf", "usda", "bvh", "c3d", "trc"])]
     pub to: String,
     /// Convert only shard i of n (1-based) of the sorted file list, e.g. for a cluster job array.
     #[arg(long, value_name = "I/N")]
@@ -260,6 +291,10 @@ pub struct BatchArgs {
     /// Print a JSON report of every file (status, message, seconds) on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Also write an HTML report page beside each output (`.html`, with episodes as `mocapseg report`
+    /// makes them) and an `index.html` in the output folder listing and linking them.
+    #[arg(long)]
+    pub report: bool,
     #[command(flatten)]
     pub analysis: AnalysisArgs,
     #[command(flatten)]
@@ -275,6 +310,7 @@ pub fn run() -> ExitCode {
         Command::Segment(a) => segment::run(&a),
         Command::Batch(a) => batch::run(&a),
         Command::Episodes(a) => episodes::run(&a),
+        Command::Report(a) => report::run(&a),
     };
     match result {
         Ok(code) => code,

@@ -6,12 +6,16 @@
 //!   cutting a symbol sequence into recurring episodes.
 //! - [`vocabulary`]: the words of every label (primitives, episodes, whole-body intervals), at most 64
 //!   characters each.
+//! - [`activities`]: the level above episodes: stretches of the take where the same movements recur,
+//!   cut where behaviour changes (an exact penalised partition of per-window segment statistics), with
+//!   recurring activities sharing an id.
 //! - [`text`]: the same code on text, where the spaces are the truth: how its accuracy is measured
 //!   (boundary precision, recall, F).
 //!
 //! What it leaves to others: the segmentation that produces the parameter vectors (`segment`), file
 //! formats (`read`, `write`), and the command line.
 
+pub mod activities;
 pub mod episodes;
 pub mod primitives;
 pub mod text;
