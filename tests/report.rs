@@ -150,10 +150,11 @@ fn the_page_carries_the_analysis_the_poses_and_the_curves() {
     assert_eq!(svg.matches("<rect class=\"seg\" data-body=").count(), total);
     assert!(svg.trim_end().ends_with("</svg>"));
 
-    // activities (none found by the analysis yet) get their own SVG row, one box each
+    // activities get their own SVG row, one box each (two of ours in place of what the analysis found)
     let mut annotation: mocapseg::annotation::Annotation = serde_json::from_value(segment.clone()).unwrap();
     let n = annotation.frames;
     let wb = annotation.whole_body.as_mut().unwrap();
+    wb.activities.clear();
     for (id, (start, end)) in [(0, n / 2), (n / 2, n)].into_iter().enumerate() {
         wb.activities.push(mocapseg::annotation::ActivityAnnotation {
             id: id as u32,
