@@ -147,6 +147,11 @@ fn dead_pid() -> u32 {
     pid
 }
 
+/// The killed run and its rerun: with the analysis, so that each file takes long enough (tenths of a
+/// second) for the signal to land mid-run on an idle machine; plain conversion of 40 small files can
+/// finish first.
+const RUN: &[&str] = &["--jobs", "2", "--episodes"];
+
 fn kill_mid_run(signal: &str) {
     use std::os::unix::process::ExitStatusExt;
     let d = tmp(&format!("kill-{signal}"));
@@ -164,7 +169,7 @@ fn kill_mid_run(signal: &str) {
         .arg(&lib)
         .arg("-o")
         .arg(&out)
-        .args(["--jobs", "2"])
+        .args(RUN)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -203,7 +208,7 @@ fn kill_mid_run(signal: &str) {
     std::fs::write(&stale, b"partial").unwrap();
     std::fs::write(&foreign, b"partial").unwrap();
 
-    let o = batch(&lib, &out, &["--jobs", "2"]);
+    let o = batch(&lib, &out, RUN);
     assert_eq!(o.status.code(), Some(0), "{signal}: {}", stderr(&o));
     assert!(stderr(&o).contains("removed"), "{}", stderr(&o));
     let r = reports(&o);
