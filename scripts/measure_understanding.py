@@ -110,16 +110,14 @@ def hits(keyframes, events):
     return sum(1 for e in events if any(abs(k - e) <= TOL_FRAMES for k in keyframes))
 
 
-def gait_events(tmp):
-    rows = []
+def gait_takes():
+    """The C3D files with foot events (s02 counted once): (name, path, inspect JSON, frames per side)."""
     files = []
     with open(os.path.join(DATA, "labels", "c3d_events.tsv")) as f:
         for line in f.readlines()[1:]:
             name = line.split("\t")[0]
             if name not in files:
                 files.append(name)
-    skipped = []
-    totals = {"events": 0, "seg": 0, "even": 0, "rand": 0.0}
     for name in files:
         if re.match(r"c3dorg-s02_(dec|sgi)_|c3dorg-s02_pc_int", name):
             continue  # the same capture as s02_pc_real
@@ -134,6 +132,15 @@ def gait_events(tmp):
             frame = round(ev["time"] * rate - (first - 1))
             if 0 <= frame < frames:
                 events[fe[0]].append(frame)
+        yield name, path, info, events
+
+
+def gait_events(tmp):
+    rows = []
+    skipped = []
+    totals = {"events": 0, "seg": 0, "even": 0, "rand": 0.0}
+    for name, path, info, events in gait_takes():
+        frames = info["frames"]
         bodies = []
         for side in "LR":
             m = foot_markers(info["markers"], side)
@@ -184,25 +191,8 @@ def gait_events_default(extra):
     frames drawn uniformly (exact, per event)."""
     rows = []
     totals = {"events": 0, "hits": 0, "rand": 0.0}
-    seen_files = []
-    with open(os.path.join(DATA, "labels", "c3d_events.tsv")) as f:
-        for line in f.readlines()[1:]:
-            name = line.split("\t")[0]
-            if name not in seen_files:
-                seen_files.append(name)
-    for name in seen_files:
-        if re.match(r"c3dorg-s02_(dec|sgi)_|c3dorg-s02_pc_int", name):
-            continue
-        path = os.path.join(DATA, "c3d", name)
-        info = run_json(["inspect", "--json", path])
-        rate, first, frames = info["frame_rate"], info["first_frame"], info["frames"]
-        events = {"L": [], "R": []}
-        for ev in info["events"]:
-            fe = foot_event(ev)
-            if fe is not None:
-                frame = round(ev["time"] * rate - (first - 1))
-                if 0 <= frame < frames:
-                    events[fe[0]].append(frame)
+    for name, path, info, events in gait_takes():
+        frames = info["frames"]
         if not any(events.values()):
             continue
         try:
