@@ -164,16 +164,18 @@ fn kill_mid_run(signal: &str) {
     }
     let out = d.join("out");
     let manifest = out.join("mocapseg-manifest.jsonl");
-    let mut child = bin()
-        .arg("batch")
-        .arg(&lib)
-        .arg("-o")
-        .arg(&out)
-        .args(RUN)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut cmd = bin();
+    cmd.arg("batch").arg(&lib).arg("-o").arg(&out).args(RUN).stdout(Stdio::null()).stderr(Stdio::null());
+    // SIGINT as a terminal delivers it: a test run started in the background inherits it ignored.
+    // SAFETY: signal() is async-signal-safe, and nothing else runs between fork and exec.
+    unsafe {
+        use std::os::unix::process::CommandExt;
+        cmd.pre_exec(|| {
+            libc::signal(libc::SIGINT, libc::SIG_DFL);
+            Ok(())
+        });
+    }
+    let mut child = cmd.spawn().unwrap();
     // wait until a few files are done, then interrupt the run in the middle of the rest
     let t0 = Instant::now();
     while std::fs::read_to_string(&manifest).map(|m| m.lines().count()).unwrap_or(0) < 3 {
