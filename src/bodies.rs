@@ -213,14 +213,10 @@ pub fn skeleton_bodies(take: &Take) -> Bodies {
             ));
         }
         if translates[j] {
-            // The root's path in the world; a sliding joint's translation in its parent's frame.
-            let world = (0..frames).map(|f| sk.world_at(f)).collect::<Vec<_>>();
-            let positions: Vec<[f64; 3]> = (0..frames)
-                .map(|f| match joint.parent {
-                    None => world[f][j].1.coords.into(),
-                    Some(_) => sk.translations[sk.index(f, j)].into(),
-                })
-                .collect();
+            // The root's path in the world; a sliding joint's translation in its parent's frame. Both are
+            // the joint's local translation (a root's local frame is the world's).
+            let positions: Vec<[f64; 3]> =
+                (0..frames).map(|f| sk.translations[sk.index(f, j)].into()).collect();
             let frame = match joint.parent {
                 None => "world".to_string(),
                 Some(p) => format!("parent {}", sk.joints[p].name),
