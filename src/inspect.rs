@@ -34,6 +34,10 @@ pub struct Summary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub analog: Option<AnalogSummary>,
     pub warnings: Vec<String>,
+    /// The takes (animations) of a file that holds several (glTF), by name; the one read is the first,
+    /// or `--take`'s. Filled by the caller (`read::takes`), not from the Take.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub takes: Option<Vec<String>>,
 }
 
 /// Gaps of one marker.
@@ -107,6 +111,7 @@ pub fn summarise(take: &Take) -> Summary {
             samples: if a.labels.is_empty() { 0 } else { a.data.len() / a.labels.len() },
         }),
         warnings: take.warnings.clone(),
+        takes: None,
     }
 }
 
@@ -136,6 +141,7 @@ pub fn render_text(s: &Summary) -> String {
         Format::C3d => "C3D",
         Format::Trc => "TRC",
         Format::Acclaim => "ASF/AMC",
+        Format::Gltf => "glTF",
     };
     let _ = writeln!(
         o,
@@ -172,6 +178,9 @@ pub fn render_text(s: &Summary) -> String {
             rate(a.rate),
             a.samples
         );
+    }
+    if let Some(t) = &s.takes {
+        let _ = writeln!(o, "  {} takes: {}", t.len(), t.join(", "));
     }
     let _ = writeln!(o, "  {} events", s.events.len());
     for e in &s.events {

@@ -67,6 +67,8 @@ pub enum Format {
     Trc,
     /// Acclaim ASF skeleton and AMC motion (CMU, HDM05).
     Acclaim,
+    /// glTF 2.0 (`.glb`, `.gltf`): one animation of a skinned skeleton.
+    Gltf,
 }
 
 /// The axis that points up in the source.

@@ -9,7 +9,8 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
     let take = args.input.load(&args.file)?;
     args.input.check_format(&args.file, take.source.format)?;
     print_warnings(&take, &args.file);
-    let summary = mocapseg::inspect::summarise(&take);
+    let mut summary = mocapseg::inspect::summarise(&take);
+    summary.takes = mocapseg::read::takes(&args.file)?;
     if args.json {
         super::emit(&serde_json::to_string_pretty(&summary)?)?;
     } else {

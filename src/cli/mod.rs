@@ -24,7 +24,7 @@ use values::{at_least_1, non_negative, positive, shard, window};
 use mocapseg::read::ReadOptions;
 use mocapseg::take::UpAxis;
 
-/// mocapseg: motion capture (C3D, BVH, TRC, ASF/AMC) in; optimal segmentation, motion primitives and episodes; annotated
+/// mocapseg: motion capture (C3D, BVH, TRC, ASF/AMC, glTF) in; optimal segmentation, motion primitives and episodes; annotated
 /// glTF / GLB, USD, BVH, C3D and TRC out.
 #[derive(Debug, Parser)]
 #[command(name = "mocapseg", version, about, long_about = None)]
@@ -144,6 +144,9 @@ pub struct InputArgs {
     /// writers that flag every sample (the residual is then recorded as 0).
     #[arg(long)]
     pub ignore_residual: bool,
+    /// glTF: the animation (take) to read, by name (`inspect` lists them; default: the first).
+    #[arg(long, value_name = "NAME")]
+    pub take: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -158,6 +161,7 @@ impl InputArgs {
             bvh_unit: self.bvh_unit.clone(),
             c3d_ignore_residual: self.ignore_residual,
             asf: self.asf.clone(),
+            take: self.take.clone(),
         }
     }
 
@@ -190,6 +194,9 @@ impl InputArgs {
             Format::Trc | Format::Acclaim if self.ignore_residual => {
                 Err(usage(format!("--ignore-residual applies to C3D files; {p} has no residuals")))
             }
+            f if !matches!(f, Format::Gltf) && self.take.is_some() => {
+                Err(usage(format!("--take applies to glTF files; {p} holds one take")))
+            }
             _ => Ok(()),
         }
     }
@@ -216,7 +223,7 @@ impl InputArgs {
 
 #[derive(Debug, Args)]
 pub struct InspectArgs {
-    /// A capture file (.c3d, .bvh, .trc, .amc, .asf).
+    /// A capture file (.c3d, .bvh, .trc, .amc, .asf, .glb, .gltf).
     pub file: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -227,7 +234,7 @@ pub struct InspectArgs {
 
 #[derive(Debug, Args)]
 pub struct ConvertArgs {
-    /// A capture file (.c3d, .bvh, .trc, .amc, .asf).
+    /// A capture file (.c3d, .bvh, .trc, .amc, .asf, .glb, .gltf).
     pub input: PathBuf,
     /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh, .c3d or .trc.
     #[arg(short, long)]

@@ -12,6 +12,7 @@ pub mod acclaim;
 pub mod bvh;
 pub mod c3d;
 pub mod c3d_rotation;
+pub mod gltf;
 pub mod trc;
 
 /// Options a reader needs from the user.
@@ -24,6 +25,8 @@ pub struct ReadOptions {
     pub asf: Option<std::path::PathBuf>,
     /// C3D: read samples flagged invalid as valid points (see [`c3d::Options::ignore_residual`]).
     pub c3d_ignore_residual: bool,
+    /// glTF: the animation (take) to read, by name; `None` reads the first.
+    pub take: Option<String>,
 }
 
 impl ReadOptions {
@@ -32,7 +35,7 @@ impl ReadOptions {
     }
 }
 
-/// Reads a capture (C3D, BVH, TRC, ASF/AMC) into a Take.
+/// Reads a capture (C3D, BVH, TRC, ASF/AMC, glTF) into a Take.
 pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
     if sniff_file(path)? == Some(Format::C3d) {
         return c3d::open_with(path, &options.c3d()); // streams the data: peak memory near the Take's size
@@ -49,15 +52,19 @@ pub fn read_bytes(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Ta
         Some(Format::C3d) => c3d::read_with(path, bytes, &options.c3d()),
         Some(Format::Trc) => trc::read(path, bytes),
         Some(Format::Acclaim) => read_acclaim(path, bytes, options),
+        Some(Format::Gltf) => gltf::read(path, bytes, options.take.as_deref()),
         _ => Err(Error::Unsupported {
             file: path.to_path_buf(),
-            message: format!("not a C3D, BVH, TRC, ASF or AMC file ({} bytes)", bytes.len()),
+            message: format!("not a C3D, BVH, TRC, ASF, AMC or glTF file ({} bytes)", bytes.len()),
         }),
     }
 }
 
 /// The format of a file, from its content first and its extension second.
 pub fn detect(path: &Path, bytes: &[u8]) -> Option<Format> {
+    if gltf::sniff(bytes) {
+        return Some(Format::Gltf);
+    }
     let text = bytes.strip_prefix(&[0xEF, 0xBB, 0xBF]).unwrap_or(bytes);
     let start = text.iter().position(|c| !c.is_ascii_whitespace()).unwrap_or(text.len());
     if text.get(start..start + 9).is_some_and(|w| w.eq_ignore_ascii_case(b"HIERARCHY")) {
@@ -79,6 +86,7 @@ pub fn detect(path: &Path, bytes: &[u8]) -> Option<Format> {
         Some("c3d") => Some(Format::C3d),
         Some("trc") => Some(Format::Trc),
         Some("asf" | "amc") => Some(Format::Acclaim),
+        Some("glb" | "gltf") => Some(Format::Gltf),
         _ => None,
     }
 }
@@ -110,4 +118,17 @@ fn sniff_file(path: &Path) -> Result<Option<Format>> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     file.take(512).read_to_end(&mut head).map_err(|e| Error::io(path, e))?;
     Ok(detect(path, &head))
+}
+
+/// The takes a file holds, by name, for the formats that hold several (glTF animations); `None` for the
+/// others.
+pub fn takes(path: &Path) -> Result<Option<Vec<String>>> {
+    if sniff_file(path)? == Some(Format::C3d) {
+        return Ok(None);
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    match detect(path, &bytes) {
+        Some(Format::Gltf) => gltf::takes(path, &bytes).map(Some),
+        _ => Ok(None),
+    }
 }

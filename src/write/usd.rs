@@ -855,6 +855,7 @@ fn format_name(format: Format) -> &'static str {
         Format::C3d => "c3d",
         Format::Trc => "trc",
         Format::Acclaim => "acclaim",
+        Format::Gltf => "gltf",
     }
 }
 

@@ -1,0 +1,436 @@
+//! The glTF reader (`read::gltf`) against independent readings of the same files:
+//! - **Round trip**: every BVH (samples/ and ../shared/data/bvh) → Take → our GLB → Take → GLB. The two
+//!   GLBs, read with the `gltf` crate, have the same nodes (names, TRS within 1e-6) and the same animation
+//!   (every channel's key times and values within 1e-6; a quaternion and its negation are equal), and
+//!   the Take read back poses every joint within 1e-5 m of the BVH's own forward kinematics (the GLB
+//!   stores f32).
+//! - **Khronos samples** (../shared/data/gltf: CesiumMan, Fox as GLB and as .gltf + .bin, SimpleSkin with
+//!   data: URIs): every joint's world position at every frame within 1e-4 m of forward kinematics over
+//!   the file's nodes by the `gltf` crate and tests/support/gltf_read.rs, each take of the Fox by
+//!   `--take`.
+//! - **Malformed**: truncations, flipped bytes, inserted garbage and crafted damage of real GLBs: `Ok`
+//!   with arrays that fit, or one line naming a byte offset; never a panic.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+
+use mocapseg::Take;
+use mocapseg::read::{ReadOptions, gltf as reader};
+use mocapseg::take::Format;
+use mocapseg::write::gltf::{GltfOptions, to_glb};
+
+#[path = "support/gltf_read.rs"]
+mod gltf_read;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn shared(dir: &str) -> Option<PathBuf> {
+    let p = root().join("../shared/data").join(dir);
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!("skipping: {} is absent", p.display());
+        None
+    }
+}
+
+fn bvh_files() -> Vec<PathBuf> {
+    let mut files = vec![
+        root().join("samples/xia_angry_13_000.bvh"),
+        root().join("samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh"),
+    ];
+    if let Some(dir) = shared("bvh") {
+        let mut more: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        more.sort();
+        files.extend(more.into_iter().filter(|p| p.extension().is_some_and(|e| e == "bvh")));
+    }
+    files
+}
+
+/// Largest distance between the two takes' joint world positions over every frame.
+fn worst_position(a: &Take, b: &Take) -> f64 {
+    let (sa, sb) = (a.skeleton.as_ref().unwrap(), b.skeleton.as_ref().unwrap());
+    let mut worst = 0.0f64;
+    for f in 0..a.frames {
+        for (p, q) in sa.world_positions(f).iter().zip(sb.world_positions(f)) {
+            worst = worst.max((p - q).norm());
+        }
+    }
+    worst
+}
+
+/// Compares two of our GLBs with the `gltf` crate: nodes and the first animation. Returns the largest
+/// difference in any TRS component or key value.
+fn glb_difference(a: &[u8], b: &[u8]) -> f64 {
+    use gltf_read::{Values, load_glb, read_animation};
+    let (la, lb) = (load_glb(a), load_glb(b));
+    let (na, nb): (Vec<_>, Vec<_>) = (la.doc.nodes().collect(), lb.doc.nodes().collect());
+    assert_eq!(na.len(), nb.len(), "node count");
+    let mut worst = 0.0f64;
+    for (x, y) in na.iter().zip(&nb) {
+        assert_eq!(x.name(), y.name());
+        assert_eq!(
+            x.children().map(|c| c.index()).collect::<Vec<_>>(),
+            y.children().map(|c| c.index()).collect::<Vec<_>>()
+        );
+        let (tx, rx, sx) = x.transform().decomposed();
+        let (ty, ry, sy) = y.transform().decomposed();
+        for (u, v) in tx.iter().chain(&sx).zip(ty.iter().chain(&sy)) {
+            worst = worst.max((u - v).abs() as f64);
+        }
+        worst = worst.max(quat_difference(rx, ry));
+    }
+    assert_eq!(la.doc.animations().count(), lb.doc.animations().count(), "animation count");
+    if la.doc.animations().count() == 0 {
+        return worst;
+    }
+    let (ca, cb) = (read_animation(&la, 0), read_animation(&lb, 0));
+    assert_eq!(ca.len(), cb.len(), "channel count");
+    for (x, y) in ca.iter().zip(&cb) {
+        assert_eq!((x.node, x.property, x.step), (y.node, y.property, y.step));
+        assert_eq!(x.times.len(), y.times.len());
+        for (u, v) in x.times.iter().zip(&y.times) {
+            worst = worst.max((u - v).abs() as f64);
+        }
+        match (&x.values, &y.values) {
+            (Values::Vec3(u), Values::Vec3(v)) => {
+                for (p, q) in u.iter().zip(v) {
+                    worst = worst.max(p.iter().zip(q).map(|(s, t)| (s - t).abs() as f64).fold(0.0, f64::max));
+                }
+            }
+            (Values::Quat(u), Values::Quat(v)) => {
+                for (p, q) in u.iter().zip(v) {
+                    worst = worst.max(quat_difference(*p, *q));
+                }
+            }
+            _ => panic!("channel kinds differ"),
+        }
+    }
+    worst
+}
+
+/// Largest component difference between two quaternions, q and -q being the same rotation.
+fn quat_difference(p: [f32; 4], q: [f32; 4]) -> f64 {
+    let d = |s: f32| p.iter().zip(&q).map(|(a, b)| (a - s * b).abs() as f64).fold(0.0, f64::max);
+    d(1.0).min(d(-1.0))
+}
+
+#[test]
+fn our_glb_round_trips_through_the_take() {
+    let (mut worst_glb, mut worst_fk, mut files) = (0.0f64, 0.0f64, 0);
+    for path in bvh_files() {
+        let source = mocapseg::read::open(&path, &ReadOptions::default()).unwrap();
+        let glb = to_glb(&source, &GltfOptions::default()).unwrap();
+        let name = PathBuf::from(path.file_stem().unwrap()).with_extension("glb");
+        let take = reader::read(&name, &glb, None).unwrap();
+        assert_eq!(take.source.format, Format::Gltf);
+        assert_eq!(
+            (take.frames, take.frame_rate, take.first_frame),
+            (source.frames, source.frame_rate, source.first_frame)
+        );
+        assert_eq!(
+            (&take.source.unit, take.source.metres_per_unit),
+            (&source.source.unit, source.source.metres_per_unit)
+        );
+        let (s, t) = (source.skeleton.as_ref().unwrap(), take.skeleton.as_ref().unwrap());
+        assert_eq!(s.joints.len(), t.joints.len());
+        for (a, b) in s.joints.iter().zip(&t.joints) {
+            assert_eq!((&a.name, a.parent), (&b.name, b.parent), "{}", path.display());
+            assert_eq!(a.end_sites.len(), b.end_sites.len());
+            for (x, y) in a.end_sites.iter().zip(&b.end_sites) {
+                assert_eq!((&x.name, x.named), (&y.name, y.named));
+                assert!((x.offset - y.offset).norm() < 1e-5);
+            }
+        }
+        let fk = worst_position(&source, &take);
+        assert!(fk < 1e-5, "{}: joints {fk} m from the BVH's FK", path.display());
+        let again = to_glb(&take, &GltfOptions::default()).unwrap();
+        let d = glb_difference(&glb, &again);
+        assert!(d < 1e-6, "{}: GLB → Take → GLB differs by {d}", path.display());
+        // and the second reading is the first
+        let twice = reader::read(&name, &again, None).unwrap();
+        assert!(worst_position(&take, &twice) < 1e-6);
+        worst_glb = worst_glb.max(d);
+        worst_fk = worst_fk.max(fk);
+        files += 1;
+    }
+    eprintln!(
+        "glTF round trip: {files} BVH files, GLB → Take → GLB worst difference {worst_glb:.2e}, joints worst {worst_fk:.2e} m from the BVH's FK"
+    );
+}
+
+/// Joint world positions of `take` at every frame against FK of the file by the `gltf` crate.
+fn against_gltf_crate(path: &Path, take_name: Option<&str>, index: usize) -> (usize, f64) {
+    use gltf_read::{load_glb, load_gltf, origin, pose, read_animation, static_trs};
+    let bytes = std::fs::read(path).unwrap();
+    let take = reader::read(path, &bytes, take_name).unwrap();
+    let loaded = if bytes.starts_with(b"glTF") {
+        load_glb(&bytes)
+    } else if bytes.windows(5).any(|w| w == b"data:") {
+        load_data_uris(&bytes)
+    } else {
+        load_gltf(path)
+    };
+    let channels = read_animation(&loaded, index);
+    let statics = static_trs(&loaded);
+    let nodes: Vec<gltf::Node> = loaded.doc.nodes().collect();
+    let sk = take.skeleton.as_ref().unwrap();
+    let node_of: Vec<usize> = sk
+        .joints
+        .iter()
+        .map(|j| match nodes.iter().position(|n| n.name() == Some(j.name.as_str())) {
+            Some(n) => n,
+            None => {
+                j.name.strip_prefix("node").and_then(|i| i.parse().ok()).expect("joint named after its node")
+            }
+        })
+        .collect();
+    let t0 = channels.iter().map(|c| c.times[0] as f64).fold(f64::INFINITY, f64::min);
+    let mut worst = 0.0f64;
+    for f in 0..take.frames {
+        let local = pose(&statics, &channels, t0 + f as f64 / take.frame_rate);
+        // FK from every parentless node (SimpleSkin names no scene)
+        let mut w: Vec<Option<nalgebra::Matrix4<f64>>> = vec![None; nodes.len()];
+        let mut stack: Vec<(usize, nalgebra::Matrix4<f64>)> = (0..nodes.len())
+            .filter(|&n| !nodes.iter().any(|p| p.children().any(|c| c.index() == n)))
+            .map(|n| (n, nalgebra::Matrix4::identity()))
+            .collect();
+        while let Some((n, parent)) = stack.pop() {
+            let m = parent * local[n].matrix();
+            w[n] = Some(m);
+            stack.extend(nodes[n].children().map(|c| (c.index(), m)));
+        }
+        let ours = sk.world_positions(f);
+        for (j, &n) in node_of.iter().enumerate() {
+            let theirs = origin(&w[n].expect("joint in the scene"));
+            worst = worst.max((ours[j] - theirs).norm());
+        }
+    }
+    (take.frames, worst)
+}
+
+/// A .gltf whose buffers are base64 data: URIs, through the `gltf` crate.
+fn load_data_uris(bytes: &[u8]) -> gltf_read::Loaded {
+    let g = gltf::Gltf::from_slice(bytes).expect("the gltf crate parses it");
+    let buffers = g
+        .document
+        .buffers()
+        .map(|b| match b.source() {
+            gltf::buffer::Source::Uri(uri) => {
+                let text = &uri[uri.find(";base64,").expect("base64 data URI") + 8..];
+                let alphabet = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+                let sextets: Vec<u32> = text
+                    .bytes()
+                    .take_while(|&c| c != b'=')
+                    .map(|c| alphabet.iter().position(|&a| a == c).unwrap() as u32)
+                    .collect();
+                let mut out = Vec::new();
+                for chunk in sextets.chunks(4) {
+                    let v = chunk.iter().enumerate().fold(0u32, |acc, (i, s)| acc | s << (18 - 6 * i));
+                    out.extend(&v.to_be_bytes()[1..chunk.len()]);
+                }
+                out
+            }
+            gltf::buffer::Source::Bin => panic!("no BIN chunk in a .gltf"),
+        })
+        .collect();
+    gltf_read::Loaded { doc: g.document, buffers }
+}
+
+#[test]
+fn khronos_samples_agree_with_the_gltf_crate() {
+    let Some(dir) = shared("gltf") else { return };
+    let cases: [(&str, Option<&str>, usize, usize); 7] = [
+        ("khronos_CesiumMan.glb", None, 0, 49),
+        ("khronos_Fox_bevy.glb", None, 0, 83),
+        ("khronos_Fox_bevy.glb", Some("Walk"), 1, 18),
+        ("khronos_Fox_bevy.glb", Some("Run"), 2, 29),
+        ("khronos_Fox_sep/Fox.gltf", Some("Survey"), 0, 83),
+        ("khronos_Fox_sep/Fox.gltf", Some("Run"), 2, 29),
+        ("khronos_SimpleSkin_bevy.gltf", None, 0, 12),
+    ];
+    let mut worst = 0.0f64;
+    for (file, take, index, frames) in cases {
+        let (n, d) = against_gltf_crate(&dir.join(file), take, index);
+        eprintln!("{file} {take:?}: {n} frames, worst joint {d:.2e} m");
+        assert_eq!(n, frames, "{file} {take:?}");
+        assert!(d < 1e-4, "{file} {take:?}: {d} m");
+        worst = worst.max(d);
+    }
+    let fox = std::fs::read(dir.join("khronos_Fox_bevy.glb")).unwrap();
+    assert_eq!(reader::takes(Path::new("Fox.glb"), &fox).unwrap(), ["Survey", "Walk", "Run"]);
+    let e = reader::read(Path::new("Fox.glb"), &fox, Some("Jump")).unwrap_err().to_string();
+    assert!(e.contains("no take named \"Jump\"") && e.contains("Survey, Walk, Run"), "{e}");
+    eprintln!("Khronos samples: 4 files, 7 takes, worst joint {worst:.2e} m from the gltf crate's FK");
+}
+
+// ----- malformed input -----
+
+/// Reads `bytes`; fails with `what` if the reader panicked, if an error is more than one line or names no
+/// byte offset, or if an Ok take's arrays do not fit its counts. Returns whether it was refused.
+fn check(bytes: &[u8], what: &str) -> bool {
+    let path = PathBuf::from("mutant.glb");
+    match catch_unwind(AssertUnwindSafe(|| reader::read(&path, bytes, None))) {
+        Err(_) => panic!("reader panicked on {what}"),
+        Ok(Ok(take)) => {
+            let s = take.skeleton.as_ref().expect("skeleton");
+            let n = take.frames * s.joints.len();
+            assert_eq!((s.translations.len(), s.rotations.len()), (n, n), "{what}");
+            assert!(
+                s.joints.iter().enumerate().all(|(j, joint)| joint.parent.is_none_or(|p| p < j)),
+                "{what}"
+            );
+            assert!(take.frame_rate.is_finite() && take.frame_rate > 0.0, "{what}");
+            false
+        }
+        Ok(Err(e)) => {
+            let text = e.to_string();
+            let placed = matches!(
+                &e,
+                mocapseg::Error::Parse { place: mocapseg::Place::Byte(_), .. }
+                    | mocapseg::Error::Limit { .. }
+                    | mocapseg::Error::Unsupported { .. }
+            );
+            assert!(placed, "{what}: error names no byte: {text}");
+            assert!(text.starts_with("mutant.glb: "), "{what}: error names no file: {text}");
+            assert!(!text.contains('\n'), "{what}: more than one line: {text}");
+            true
+        }
+    }
+}
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+fn corpus() -> Vec<(String, Vec<u8>)> {
+    let bvh = root().join("samples/xia_angry_13_000.bvh");
+    let take = mocapseg::read::open(&bvh, &ReadOptions::default()).unwrap();
+    let mut files = vec![("xia.glb".to_string(), to_glb(&take, &GltfOptions::default()).unwrap())];
+    if let Some(dir) = shared("gltf") {
+        for f in ["khronos_CesiumMan.glb", "khronos_Fox_bevy.glb", "khronos_SimpleSkin_bevy.gltf"] {
+            files.push((f.to_string(), std::fs::read(dir.join(f)).unwrap()));
+        }
+    }
+    files
+}
+
+#[test]
+fn truncations_garbage_and_flips() {
+    for (name, b) in corpus() {
+        assert!(!check(&b, &name), "{name} itself must read");
+        let mut rng = Rng(0x61f7 ^ b.len() as u64);
+        for cut in (0..64.min(b.len())).step_by(3) {
+            assert!(check(&b[..cut], &format!("{name} cut at byte {cut}")), "{name}: cut at {cut} read");
+        }
+        for _ in 0..40 {
+            let cut = rng.below(b.len());
+            assert!(check(&b[..cut], &format!("{name} cut at byte {cut}")), "{name}: cut at {cut} read");
+            let mut m = b.clone();
+            let at = rng.below(m.len());
+            let junk: Vec<u8> = (0..1 + rng.below(8)).map(|_| rng.next() as u8).collect();
+            m.splice(at..at, junk);
+            check(&m, &format!("{name}: garbage at {at}"));
+            let mut m = b.clone();
+            for _ in 0..1 + rng.below(4) {
+                let i = rng.below(m.len());
+                m[i] ^= 1 << rng.below(8);
+            }
+            check(&m, &format!("{name}: flipped bytes"));
+        }
+    }
+}
+
+fn error(bytes: &[u8]) -> String {
+    reader::read(Path::new("bad.glb"), bytes, None).unwrap_err().to_string()
+}
+
+/// A GLB made of `json` and a BIN chunk.
+fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
+    let mut j = json.as_bytes().to_vec();
+    while !j.len().is_multiple_of(4) {
+        j.push(b' ');
+    }
+    let total = 12 + 8 + j.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
+    let mut out = b"glTF".to_vec();
+    out.extend(2u32.to_le_bytes());
+    out.extend((total as u32).to_le_bytes());
+    out.extend((j.len() as u32).to_le_bytes());
+    out.extend(b"JSON");
+    out.extend(j);
+    if !bin.is_empty() {
+        out.extend((bin.len() as u32).to_le_bytes());
+        out.extend(b"BIN\0");
+        out.extend(bin);
+    }
+    out
+}
+
+#[test]
+fn damage_is_named_with_its_byte_offset() {
+    let take =
+        mocapseg::read::open(&root().join("samples/xia_angry_13_000.bvh"), &ReadOptions::default()).unwrap();
+    let good = to_glb(&take, &GltfOptions::default()).unwrap();
+    let mut v = good.clone();
+    v[4] = 1;
+    assert_eq!(error(&v), "bad.glb: byte 4: GLB version: expected 2, found 1");
+    let e = error(&good[..good.len() - 10]);
+    assert!(e.starts_with("bad.glb: byte 8: GLB length: the header says"), "{e}");
+    let mut v = good.clone();
+    v[16..20].copy_from_slice(b"XSON");
+    assert_eq!(
+        error(&v),
+        "bad.glb: byte 16: GLB first chunk: expected type JSON (0x4E4F534A), found 0x4E4F5358"
+    );
+    // JSON syntax: the offset is the bad character's
+    let e = error(&glb("{\"asset\": {\"version\": \"2.0\"}, \"nodes\": [x]}", b""));
+    assert!(e.starts_with(&format!("bad.glb: byte {}: glTF JSON: ", 20 + 40)), "{e}");
+    // An accessor past its view
+    let json = r#"{"asset":{"version":"2.0"},"nodes":[{"name":"a"}],
+      "buffers":[{"byteLength":8}],"bufferViews":[{"buffer":0,"byteLength":8}],
+      "accessors":[{"bufferView":0,"componentType":5126,"count":2,"type":"SCALAR"},
+                   {"bufferView":0,"componentType":5126,"count":2,"type":"VEC4"}],
+      "animations":[{"channels":[{"sampler":0,"target":{"node":0,"path":"rotation"}}],
+                     "samplers":[{"input":0,"output":1}]}]}"#;
+    let bin = [0u8, 0, 0, 0, 0, 0, 128, 63];
+    let file = glb(json, &bin);
+    let bin_at = file.len() - 8;
+    let e = error(&file);
+    assert!(
+        e.starts_with(&format!(
+            "bad.glb: byte {bin_at}: accessors[1] (animations[0].samplers[0].output): 2 elements of 16 bytes"
+        )),
+        "{e}"
+    );
+    // Decreasing key times
+    let json2 = json.replace("\"count\":2,\"type\":\"VEC4\"", "\"count\":0,\"type\":\"VEC4\"");
+    let e = error(&glb(&json2, &[0, 0, 128, 63, 0, 0, 0, 0]));
+    assert!(e.contains("key 1 at 0 s is before key 0 at 1 s: expected increasing times"), "{e}");
+    // A buffer shorter than it says
+    let e = error(&glb(&json.replace("\"byteLength\":8}]", "\"byteLength\":80}]"), &bin));
+    assert!(e.contains("buffers[0]: byteLength 80, expected that many bytes, found 8"), "{e}");
+    // An absurd key span
+    let mut far = Vec::new();
+    for t in [0.0f32, 1e-4, 1e6] {
+        far.extend(t.to_le_bytes());
+    }
+    far.extend([0u8; 48]);
+    let json3 = json
+        .replace("\"byteLength\":8}]", "\"byteLength\":60}]")
+        .replace("\"count\":2,\"type\":\"SCALAR\"", "\"count\":3,\"type\":\"SCALAR\"")
+        .replace("\"count\":2,\"type\":\"VEC4\"", "\"count\":3,\"type\":\"VEC4\",\"byteOffset\":12")
+        .replace("{\"buffer\":0,\"byteLength\":8}", "{\"buffer\":0,\"byteLength\":60}");
+    let e = error(&glb(&json3, &far));
+    assert!(e.contains("expected at most 100 per key"), "{e}");
+}
