@@ -18,7 +18,8 @@ PREFIX.joints.npy (float32 [frame][joint, then end sites][3]) and PREFIX.markers
 
 Prints one line per file with a problem, a line per format, and
 `N files: worst joint error X m, worst marker error Y m, gaps identical in K/M`; exits 1 on any problem or any
-error above --tolerance (1e-5 m), 2 on usage.
+error above --tolerance (1e-5 m; for a file whose coordinates reach past 20 m, 4 float32 steps at its
+largest coordinate), 2 on usage.
 """
 import argparse
 import json
@@ -37,6 +38,13 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
 WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
+
+
+def file_tolerance(expected, tol):
+    """The tolerance for one file: --tolerance, or 4 float32 steps at the file's largest coordinate when
+    that is coarser (a 65 m Khronos Fox stores positions 7.6e-6 m apart)."""
+    extent = max((float(np.nanmax(np.abs(v))) for v in expected.values() if v.size and np.isfinite(v).any()), default=0.0)
+    return max(tol, 4 * extent * 2.0**-23)
 
 
 def load_expected(prefix):
@@ -214,7 +222,7 @@ def main():
             take = (g.scenes[g.scene or 0].extras or {}).get("mocapseg", {}).get("take", {})
             frames, rate = int(take.get("frames", 0)), float(take.get("frame_rate", 1.0))
             try:
-                problems, j, m, gaps = check_gltf(out, exp, rate, frames, a.tolerance)
+                problems, j, m, gaps = check_gltf(out, exp, rate, frames, file_tolerance(exp, a.tolerance))
             except Exception as e:  # noqa: BLE001 - a file pygltflib cannot read is a failure, reported
                 problems, j, m, gaps = [f"{type(e).__name__}: {e}"], 0.0, 0.0, False
             for p in problems:
@@ -237,7 +245,7 @@ def main():
         wj = wm = 0.0
         for inp, out, prefix in usda:
             exp = load_expected(prefix)
-            rep, info = check_usd.check_file(out, exp, a.tolerance, validators)
+            rep, info = check_usd.check_file(out, exp, file_tolerance(exp, a.tolerance), validators)
             errors += rep.errors
             warnings += rep.warnings
             failed += bool(rep.errors or rep.warnings)
@@ -254,7 +262,8 @@ def main():
 
     print(f"{files} files: worst joint error {worst_j:.3g} m, worst marker error {worst_m:.3g} m, "
           f"gaps identical in {gaps_same}/{gaps_files}" + (f"; {failed} FAILED" if failed else ""))
-    return 1 if failed or worst_j > a.tolerance or worst_m > a.tolerance or gaps_same != gaps_files else 0
+    # each file was held to its own tolerance (file_tolerance) above
+    return 1 if failed or gaps_same != gaps_files else 0
 
 
 if __name__ == "__main__":
