@@ -142,6 +142,7 @@ pub fn render_text(s: &Summary) -> String {
         Format::Trc => "TRC",
         Format::Acclaim => "ASF/AMC",
         Format::Gltf => "glTF",
+        Format::Fbx => "FBX",
     };
     let _ = writeln!(
         o,

@@ -69,6 +69,8 @@ pub enum Format {
     Acclaim,
     /// glTF 2.0 (`.glb`, `.gltf`): one animation of a skinned skeleton.
     Gltf,
+    /// Autodesk FBX (binary or ASCII), read through ufbx: one animation stack of a skeleton.
+    Fbx,
 }
 
 /// The axis that points up in the source.

@@ -113,7 +113,7 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         ("--bodies", args.analysis.bodies.is_some(), "C3D"),
         ("--bvh-unit", args.read.bvh_unit.is_some(), "BVH"),
         ("--ignore-residual", args.read.ignore_residual, "C3D"),
-        ("--take", args.read.take.is_some(), "glTF"),
+        ("--take", args.read.take.is_some(), "glTF and FBX"),
     ] {
         if given {
             eprintln!("mocapseg: batch: {flag} applies to the {applies} files only");
@@ -500,7 +500,7 @@ fn collect(root: &Path, path: &Path, out: &mut Vec<(PathBuf, PathBuf)>) -> std::
 fn is_capture(p: &Path) -> bool {
     matches!(
         p.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
-        Some("bvh" | "c3d" | "trc" | "amc" | "glb" | "gltf")
+        Some("bvh" | "c3d" | "trc" | "amc" | "glb" | "gltf" | "fbx")
     )
 }
 

@@ -24,7 +24,7 @@ use values::{at_least_1, non_negative, positive, shard, window};
 use mocapseg::read::ReadOptions;
 use mocapseg::take::UpAxis;
 
-/// mocapseg: motion capture (C3D, BVH, TRC, ASF/AMC, glTF) in; optimal segmentation, motion primitives and episodes; annotated
+/// mocapseg: motion capture (C3D, BVH, TRC, ASF/AMC, glTF, FBX) in; optimal segmentation, motion primitives and episodes; annotated
 /// glTF / GLB, USD, BVH, C3D and TRC out.
 #[derive(Debug, Parser)]
 #[command(name = "mocapseg", version, about, long_about = None)]
@@ -144,7 +144,8 @@ pub struct InputArgs {
     /// writers that flag every sample (the residual is then recorded as 0).
     #[arg(long)]
     pub ignore_residual: bool,
-    /// glTF: the animation (take) to read, by name (`inspect` lists them; default: the first).
+    /// glTF and FBX: the animation (take, FBX animation stack) to read, by name (`inspect` lists them;
+    /// default: the first).
     #[arg(long, value_name = "NAME")]
     pub take: Option<String>,
 }
@@ -194,8 +195,8 @@ impl InputArgs {
             Format::Trc | Format::Acclaim if self.ignore_residual => {
                 Err(usage(format!("--ignore-residual applies to C3D files; {p} has no residuals")))
             }
-            f if !matches!(f, Format::Gltf) && self.take.is_some() => {
-                Err(usage(format!("--take applies to glTF files; {p} holds one take")))
+            f if !matches!(f, Format::Gltf | Format::Fbx) && self.take.is_some() => {
+                Err(usage(format!("--take applies to glTF and FBX files; {p} holds one take")))
             }
             _ => Ok(()),
         }
@@ -223,7 +224,7 @@ impl InputArgs {
 
 #[derive(Debug, Args)]
 pub struct InspectArgs {
-    /// A capture file (.c3d, .bvh, .trc, .amc, .asf, .glb, .gltf).
+    /// A capture file (.c3d, .bvh, .trc, .amc, .asf, .glb, .gltf, .fbx).
     pub file: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -234,7 +235,7 @@ pub struct InspectArgs {
 
 #[derive(Debug, Args)]
 pub struct ConvertArgs {
-    /// A capture file (.c3d, .bvh, .trc, .amc, .asf, .glb, .gltf).
+    /// A capture file (.c3d, .bvh, .trc, .amc, .asf, .glb, .gltf, .fbx).
     pub input: PathBuf,
     /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh, .c3d or .trc.
     #[arg(short, long)]

@@ -12,6 +12,7 @@ pub mod acclaim;
 pub mod bvh;
 pub mod c3d;
 pub mod c3d_rotation;
+pub mod fbx;
 pub mod gltf;
 pub mod trc;
 
@@ -25,7 +26,7 @@ pub struct ReadOptions {
     pub asf: Option<std::path::PathBuf>,
     /// C3D: read samples flagged invalid as valid points (see [`c3d::Options::ignore_residual`]).
     pub c3d_ignore_residual: bool,
-    /// glTF: the animation (take) to read, by name; `None` reads the first.
+    /// glTF and FBX: the animation (take, FBX animation stack) to read, by name; `None` reads the first.
     pub take: Option<String>,
 }
 
@@ -35,7 +36,7 @@ impl ReadOptions {
     }
 }
 
-/// Reads a capture (C3D, BVH, TRC, ASF/AMC, glTF) into a Take.
+/// Reads a capture (C3D, BVH, TRC, ASF/AMC, glTF, FBX) into a Take.
 pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
     if sniff_file(path)? == Some(Format::C3d) {
         return c3d::open_with(path, &options.c3d()); // streams the data: peak memory near the Take's size
@@ -53,9 +54,10 @@ pub fn read_bytes(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Ta
         Some(Format::Trc) => trc::read(path, bytes),
         Some(Format::Acclaim) => read_acclaim(path, bytes, options),
         Some(Format::Gltf) => gltf::read(path, bytes, options.take.as_deref()),
+        Some(Format::Fbx) => fbx::read(path, bytes, options.take.as_deref()),
         _ => Err(Error::Unsupported {
             file: path.to_path_buf(),
-            message: format!("not a C3D, BVH, TRC, ASF, AMC or glTF file ({} bytes)", bytes.len()),
+            message: format!("not a C3D, BVH, TRC, ASF, AMC, glTF or FBX file ({} bytes)", bytes.len()),
         }),
     }
 }
@@ -64,6 +66,9 @@ pub fn read_bytes(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Ta
 pub fn detect(path: &Path, bytes: &[u8]) -> Option<Format> {
     if gltf::sniff(bytes) {
         return Some(Format::Gltf);
+    }
+    if fbx::sniff(bytes) {
+        return Some(Format::Fbx);
     }
     let text = bytes.strip_prefix(&[0xEF, 0xBB, 0xBF]).unwrap_or(bytes);
     let start = text.iter().position(|c| !c.is_ascii_whitespace()).unwrap_or(text.len());
@@ -87,6 +92,7 @@ pub fn detect(path: &Path, bytes: &[u8]) -> Option<Format> {
         Some("trc") => Some(Format::Trc),
         Some("asf" | "amc") => Some(Format::Acclaim),
         Some("glb" | "gltf") => Some(Format::Gltf),
+        Some("fbx") => Some(Format::Fbx),
         _ => None,
     }
 }
@@ -120,7 +126,7 @@ fn sniff_file(path: &Path) -> Result<Option<Format>> {
     Ok(detect(path, &head))
 }
 
-/// The takes a file holds, by name, for the formats that hold several (glTF animations); `None` for the
+/// The takes a file holds, by name, for the formats that hold several (glTF animations, FBX animation stacks); `None` for the
 /// others.
 pub fn takes(path: &Path) -> Result<Option<Vec<String>>> {
     if sniff_file(path)? == Some(Format::C3d) {
@@ -129,6 +135,7 @@ pub fn takes(path: &Path) -> Result<Option<Vec<String>>> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     match detect(path, &bytes) {
         Some(Format::Gltf) => gltf::takes(path, &bytes).map(Some),
+        Some(Format::Fbx) => fbx::takes(path, &bytes).map(Some),
         _ => Ok(None),
     }
 }

@@ -856,6 +856,7 @@ fn format_name(format: Format) -> &'static str {
         Format::Trc => "trc",
         Format::Acclaim => "acclaim",
         Format::Gltf => "gltf",
+        Format::Fbx => "fbx",
     }
 }
 

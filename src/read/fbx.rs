@@ -1,0 +1,394 @@
+//! FBX reader (binary 6100..7700 and ASCII), through the ufbx C library (the `ufbx` crate): one animation
+//! stack of a skeleton into a [`Take`].
+//!
+//! What is read:
+//! - **The take**: the first animation stack, or the one named with `--take NAME` ([`read`]'s `take`);
+//!   [`takes`] lists them (`mocapseg inspect`). FBX 6.1 `Takes` are stacks too (ufbx makes them so). The
+//!   stack's layers are blended as the file says (ufbx evaluates them with their weights).
+//! - **Joints**: the skeleton nodes (`LimbNode`, ufbx's bones), in depth-first order over the node tree;
+//!   each joint's parent is its nearest ancestor that is a joint, so the nodes between joints and above
+//!   the root joint (an armature `Null`, the axis and unit conversion) are folded in. A leaf bone is a
+//!   joint (Blender's `_end` bones are kept as joints, as Blender's importer keeps them).
+//! - **Rest offsets** from the nodes' own transforms without animation (`Lcl Translation/Rotation/
+//!   Scaling` with pivots, pre/post rotations and offsets resolved by ufbx), which is the bind pose for
+//!   the files written by the common exporters; the bind pose (`Pose` of type `BindPose`) is not read
+//!   separately.
+//! - **Motion**: every node that is a joint or above one is evaluated by ufbx at every frame
+//!   (`ufbx_evaluate_transform`: curves interpolated as the file says, layers blended), world transforms
+//!   follow by forward kinematics with uniform scale, and each joint's local translation and rotation are
+//!   read back relative to its parent joint. A non-uniform scale is replaced by its geometric mean, with a
+//!   warning.
+//! - **Frame rate** from GlobalSettings (`TimeMode`, or `CustomFrameRate`); frame 0 is the stack's
+//!   start, the last frame its end (`LocalStart`/`LocalStop`), [`Take::first_frame`] the source's number
+//!   for frame 0 (`round(start · rate)`).
+//! - **Units and axes** from GlobalSettings (`UnitScaleFactor`, `UpAxis`, `FrontAxis`, `CoordAxis`): ufbx
+//!   converts the scene to metres, right-handed, +Y up (its root transform); the source's unit and up axis
+//!   are kept in [`Take::source`].
+//!
+//! Not read: meshes, skin weights, blend shapes, cameras, markers. A damaged binary file is one error
+//! naming the byte offset of the first broken top-level record (checked here before ufbx reads it);
+//! other damage is ufbx's message for the file as a whole. What it leaves to others: everything after
+//! the Take.
+
+use std::path::Path;
+
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+use crate::error::Place;
+use crate::take::{Format, Joint, Skeleton, Source, UpAxis};
+use crate::{Error, Result, Take};
+
+const BINARY_MAGIC: &[u8] = b"Kaydara FBX Binary  \0";
+
+/// Whether the bytes are FBX: the binary magic, or an ASCII file whose first lines say FBX.
+pub fn sniff(bytes: &[u8]) -> bool {
+    if bytes.starts_with(BINARY_MAGIC) {
+        return true;
+    }
+    let head = &bytes[..bytes.len().min(1024)];
+    let text = head.strip_prefix(&[0xEF, 0xBB, 0xBF]).unwrap_or(head);
+    text.starts_with(b"; FBX") || text.windows(18).any(|w| w == b"FBXHeaderExtension")
+}
+
+/// The animation stacks (takes) of an FBX file, by name, in file order.
+pub fn takes(path: &Path, bytes: &[u8]) -> Result<Vec<String>> {
+    let scene = load(path, bytes)?;
+    Ok(scene.anim_stacks.iter().map(|s| stack_name(s)).collect())
+}
+
+fn stack_name(s: &ufbx::AnimStack) -> String {
+    let n: &str = &s.element.name;
+    n.strip_prefix("AnimStack::").unwrap_or(n).to_string()
+}
+
+/// Checks the binary container (header, top-level records) so that damage is named by its byte offset,
+/// then loads the scene with ufbx, converted to metres, right-handed, +Y up.
+fn load(path: &Path, bytes: &[u8]) -> Result<ufbx::SceneRoot> {
+    if bytes.starts_with(BINARY_MAGIC) {
+        check_binary(path, bytes)?;
+    }
+    let opts = ufbx::LoadOpts {
+        ignore_geometry: true,
+        ignore_embedded: true,
+        load_external_files: false,
+        target_axes: ufbx::CoordinateAxes::right_handed_y_up(),
+        target_unit_meters: 1.0,
+        file_format: ufbx::FileFormat::Fbx,
+        ..Default::default()
+    };
+    ufbx::load_memory(bytes, opts).map_err(|e| {
+        let info = e.info();
+        let description: &str = &e.description;
+        let message =
+            if info.is_empty() { description.to_string() } else { format!("{description} ({info})") };
+        Error::Parse {
+            file: path.to_path_buf(),
+            place: Place::Whole,
+            message: format!("FBX: {}", message.replace('\n', " ")),
+        }
+    })
+}
+
+/// The binary header and the chain of top-level records: each record's end offset must lie after it and
+/// inside the file, up to the null record that ends the list.
+fn check_binary(path: &Path, bytes: &[u8]) -> Result<()> {
+    if bytes.len() < 27 {
+        return Err(Error::at_byte(
+            path,
+            bytes.len() as u64,
+            "FBX header: expected 27 bytes (magic, version)",
+        ));
+    }
+    let version = u32::from_le_bytes([bytes[23], bytes[24], bytes[25], bytes[26]]);
+    if !(6000..=8000).contains(&version) {
+        return Err(Error::at_byte(path, 23, format!("FBX version: expected 6000..8000, found {version}")));
+    }
+    let wide = version >= 7500;
+    let head = if wide { 25 } else { 13 };
+    let mut at = 27usize;
+    loop {
+        if bytes.len() - at < head {
+            return Err(Error::at_byte(
+                path,
+                at as u64,
+                format!(
+                    "FBX record header: expected {head} bytes, {} left (the file is cut short?)",
+                    bytes.len() - at
+                ),
+            ));
+        }
+        let end = if wide {
+            u64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"))
+        } else {
+            u32::from_le_bytes(bytes[at..at + 4].try_into().expect("4 bytes")) as u64
+        };
+        if end == 0 {
+            return Ok(()); // the null record ends the top-level list
+        }
+        if end <= at as u64 || end > bytes.len() as u64 {
+            return Err(Error::at_byte(
+                path,
+                at as u64,
+                format!(
+                    "FBX record: end offset {end}, expected one after {at} and within the file's {} bytes",
+                    bytes.len()
+                ),
+            ));
+        }
+        at = end as usize;
+    }
+}
+
+/// A world transform with uniform scale.
+#[derive(Clone, Copy)]
+struct Similarity {
+    p: Vector3<f64>,
+    r: UnitQuaternion<f64>,
+    s: f64,
+}
+
+fn v3(v: ufbx::Vec3) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+fn q(v: ufbx::Quat) -> UnitQuaternion<f64> {
+    let q = Quaternion::new(v.w, v.x, v.y, v.z);
+    if q.norm() > 1e-12 { UnitQuaternion::new_normalize(q) } else { UnitQuaternion::identity() }
+}
+
+/// Reads the animation stack named `take` (the first when `None`) of an FBX file into a Take.
+pub fn read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Take> {
+    let scene = load(path, bytes)?;
+    let names: Vec<String> = scene.anim_stacks.iter().map(|s| stack_name(s)).collect();
+    let stack = match take {
+        None => scene.anim_stacks.first(),
+        Some(w) => Some(
+            scene
+                .anim_stacks
+                .get(names.iter().position(|n| n == w).ok_or_else(|| Error::Unsupported {
+                    file: path.to_path_buf(),
+                    message: format!(
+                        "no take named {w:?}: the file has {}",
+                        if names.is_empty() { "no animation stack".to_string() } else { names.join(", ") }
+                    ),
+                })?)
+                .expect("index of a name"),
+        ),
+    };
+    let nodes: &[ufbx::Ref<ufbx::Node>] = &scene.nodes;
+    let index_of = |n: &ufbx::Node| n.element.typed_id as usize;
+    // Joints, depth first from the root, children in file order.
+    let mut joint_nodes: Vec<usize> = Vec::new();
+    let mut stack_nodes = vec![index_of(&scene.root_node)];
+    while let Some(n) = stack_nodes.pop() {
+        let node = &nodes[n];
+        if node.bone.is_some() {
+            joint_nodes.push(n);
+        }
+        for c in node.children.iter().rev() {
+            stack_nodes.push(index_of(c));
+        }
+    }
+    if joint_nodes.is_empty() {
+        return Err(Error::Unsupported {
+            file: path.to_path_buf(),
+            message: "no skeleton (no LimbNode): nothing to read as a take".into(),
+        });
+    }
+    let mut joint_of = vec![None; nodes.len()];
+    for (j, &n) in joint_nodes.iter().enumerate() {
+        joint_of[n] = Some(j);
+    }
+    let parent_of = |n: usize| nodes[n].parent.as_ref().map(|p| index_of(p));
+    let parents: Vec<Option<usize>> = joint_nodes
+        .iter()
+        .map(|&n| {
+            let mut at = parent_of(n);
+            while let Some(p) = at {
+                if let Some(j) = joint_of[p] {
+                    return Some(j);
+                }
+                at = parent_of(p);
+            }
+            None
+        })
+        .collect();
+    // The nodes to evaluate: joints and their ancestors, parents first.
+    let mut needed = vec![false; nodes.len()];
+    for &n in &joint_nodes {
+        let mut at = Some(n);
+        while let Some(a) = at {
+            if needed[a] {
+                break;
+            }
+            needed[a] = true;
+            at = parent_of(a);
+        }
+    }
+    let mut posed: Vec<usize> = (0..nodes.len()).filter(|&n| needed[n]).collect();
+    posed.sort_by_key(|&n| nodes[n].node_depth);
+
+    let settings = &scene.settings;
+    let rate = settings.frames_per_second;
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(Error::Parse {
+            file: path.to_path_buf(),
+            place: Place::Whole,
+            message: format!("FBX GlobalSettings: expected a positive frame rate, found {rate}"),
+        });
+    }
+    let (t0, t1) = stack.map_or((0.0, 0.0), |s| (s.time_begin, s.time_end));
+    let span = ((t1 - t0) * rate).round();
+    let keys: usize = scene.anim_curves.iter().map(|c| c.keyframes.len()).sum();
+    if !span.is_finite() || span < 0.0 || span > 100.0 * keys as f64 + 100_000.0 {
+        return Err(Error::Limit {
+            file: path.to_path_buf(),
+            place: Place::Whole,
+            message: format!(
+                "FBX take from {t0} s to {t1} s at {rate} Hz: {span} frames from {keys} keys, expected at most 100 per key"
+            ),
+        });
+    }
+    let frames = span as usize + 1;
+    let mut warnings = Vec::new();
+    let mut nonuniform: Vec<usize> = Vec::new();
+    let world_of = |local: &dyn Fn(usize) -> ufbx::Transform, nonuniform: &mut Vec<usize>| {
+        let mut world: Vec<Option<Similarity>> = vec![None; nodes.len()];
+        for &n in &posed {
+            let t = local(n);
+            let s = v3(t.scale);
+            if s.max() - s.min() > 1e-4 * s.abs().max() && !nonuniform.contains(&n) {
+                nonuniform.push(n);
+            }
+            let product = s.x * s.y * s.z;
+            let scale = product.signum() * product.abs().cbrt();
+            let base = parent_of(n).and_then(|p| world[p]).unwrap_or(Similarity {
+                p: Vector3::zeros(),
+                r: UnitQuaternion::identity(),
+                s: 1.0,
+            });
+            world[n] = Some(Similarity {
+                p: base.p + base.r * (v3(t.translation) * base.s),
+                r: base.r * q(t.rotation),
+                s: base.s * scale,
+            });
+        }
+        world
+    };
+    let locals = |world: &[Option<Similarity>]| -> Vec<(Vector3<f64>, UnitQuaternion<f64>)> {
+        joint_nodes
+            .iter()
+            .zip(&parents)
+            .map(|(&n, p)| {
+                let w = world[n].expect("posed");
+                match p {
+                    None => (w.p, w.r),
+                    Some(p) => {
+                        let pw = world[joint_nodes[*p]].expect("posed");
+                        (pw.r.inverse() * (w.p - pw.p), pw.r.inverse() * w.r)
+                    }
+                }
+            })
+            .collect()
+    };
+    let rest = locals(&world_of(&|n| nodes[n].local_transform, &mut nonuniform));
+    let nj = joint_nodes.len();
+    let mut translations = Vec::with_capacity(frames * nj);
+    let mut rotations = Vec::with_capacity(frames * nj);
+    for f in 0..frames {
+        let t = t0 + f as f64 / rate;
+        let world = match stack {
+            Some(s) => world_of(
+                &|n| {
+                    if nodes[n].is_root {
+                        nodes[n].local_transform
+                    } else {
+                        ufbx::evaluate_transform(&s.anim, &nodes[n], t)
+                    }
+                },
+                &mut nonuniform,
+            ),
+            None => world_of(&|n| nodes[n].local_transform, &mut nonuniform),
+        };
+        for (p, r) in locals(&world) {
+            translations.push(p);
+            rotations.push(r);
+        }
+    }
+    if stack.is_none() {
+        warnings.push("no animation stack: the rest pose as one frame".to_string());
+    }
+    if !nonuniform.is_empty() {
+        let names: Vec<String> =
+            nonuniform.iter().take(5).map(|&n| nodes[n].element.name.to_string()).collect();
+        warnings.push(format!(
+            "{} node(s) with a non-uniform scale ({}): replaced by its geometric mean, so positions below them are approximate",
+            nonuniform.len(),
+            names.join(", ")
+        ));
+    }
+    let joints: Vec<Joint> = joint_nodes
+        .iter()
+        .enumerate()
+        .map(|(j, &n)| Joint {
+            name: nodes[n].element.name.to_string(),
+            parent: parents[j],
+            offset: rest[j].0,
+            channels: Vec::new(),
+            end_sites: Vec::new(),
+        })
+        .collect();
+    let unit_m = settings.original_unit_meters;
+    let unit = match unit_m {
+        u if (u - 0.01).abs() < 1e-9 => "cm".to_string(),
+        u if (u - 1.0).abs() < 1e-9 => "m".to_string(),
+        u if (u - 0.001).abs() < 1e-12 => "mm".to_string(),
+        u if (u - 0.0254).abs() < 1e-9 => "in".to_string(),
+        u => format!("{u} m"),
+    };
+    let up_axis = match settings.original_axis_up {
+        ufbx::CoordinateAxis::PositiveZ | ufbx::CoordinateAxis::NegativeZ => UpAxis::Z,
+        _ => UpAxis::Y,
+    };
+    let first_frame = (t0 * rate).round() as i64;
+    let software = {
+        let s: &str = &scene.metadata.creator;
+        (!s.is_empty()).then(|| s.to_string())
+    };
+    let source = Source {
+        format: Format::Fbx,
+        file_name: path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        unit,
+        metres_per_unit: if unit_m.is_finite() && unit_m > 0.0 { unit_m } else { 1.0 },
+        unit_origin: "file".into(),
+        up_axis,
+        frame_rate: rate,
+        first_frame,
+        processor: None,
+        software,
+        storage: None,
+        point_scale: None,
+    };
+    Ok(Take {
+        frame_rate: rate,
+        frames,
+        first_frame,
+        skeleton: Some(Skeleton { joints, translations, rotations }),
+        markers: None,
+        events: Vec::new(),
+        analog: None,
+        source,
+        parameters: Vec::new(),
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn sniffs_binary_and_ascii_fbx() {
+        assert!(super::sniff(b"Kaydara FBX Binary  \0\x1a\0"));
+        assert!(super::sniff(b"; FBX 7.5.0 project file\n"));
+        assert!(!super::sniff(b"HIERARCHY\nROOT Hips"));
+    }
+}
