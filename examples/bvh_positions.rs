@@ -3,20 +3,27 @@
 //! (one array per frame, three numbers per joint in file order). `scripts/compare_bvh.py` compares it with
 //! bvhio's forward kinematics.
 //!
-//! Usage: `cargo run --example bvh_positions -- FILE.bvh [UNIT]`
+//! Usage: `cargo run --example bvh_positions -- FILE.bvh [UNIT] [--take NAME]` (any format the readers
+//! take; `--take` picks a glTF animation or an FBX stack; `scripts/check_readers_blender.py` uses it)
 
 use std::path::PathBuf;
 
 use mocapseg::read::ReadOptions;
 
 fn main() -> std::process::ExitCode {
-    let mut args = std::env::args_os().skip(1);
+    let mut all: Vec<String> = std::env::args().skip(1).collect();
+    // `--take NAME` (glTF, FBX): the animation to read
+    let take = all.iter().position(|a| a == "--take").map(|i| {
+        let name = all.get(i + 1).cloned().unwrap_or_default();
+        all.drain(i..(i + 2).min(all.len()));
+        name
+    });
+    let mut args = all.into_iter();
     let Some(path) = args.next().map(PathBuf::from) else {
-        eprintln!("usage: bvh_positions FILE.bvh [UNIT]");
+        eprintln!("usage: bvh_positions FILE [UNIT] [--take NAME]");
         return std::process::ExitCode::from(2);
     };
-    let options =
-        ReadOptions { bvh_unit: args.next().map(|u| u.to_string_lossy().into_owned()), ..Default::default() };
+    let options = ReadOptions { bvh_unit: args.next(), take, ..Default::default() };
     let take = match mocapseg::read::open(&path, &options) {
         Ok(t) => t,
         Err(e) => {
@@ -37,6 +44,7 @@ fn main() -> std::process::ExitCode {
         "metres_per_unit": take.source.metres_per_unit,
         "joints": sk.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>(),
         "frames": take.frames,
+        "frame_rate": take.frame_rate,
         "positions": positions,
     });
     println!("{out}");

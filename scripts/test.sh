@@ -6,6 +6,7 @@
 #   4. the corpus checks: every real file converted and validated (scripts/check_corpus.sh)
 #   5. the report page in headless Chromium and the SVG timeline in librsvg (scripts/check_report.sh)
 #   6. real Blender (bpy 5.0.1) importing annotated exports (scripts/check_blender.sh)
+#   7. our FBX and glTF readers against Blender's importers and glTF exporter (scripts/check_readers_blender.sh)
 # Exits non-zero at the first failing stage; the last line counts the stages.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -43,6 +44,9 @@ bash scripts/check_report.sh; ok
 
 stage "real Blender"
 bash scripts/check_blender.sh; ok
+
+stage "FBX and glTF readers against real Blender"
+bash scripts/check_readers_blender.sh; ok
 
 trap - ERR
 echo
