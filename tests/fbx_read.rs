@@ -1,0 +1,151 @@
+//! The FBX reader (`read::fbx`, ufbx) on the real files in ../shared/data/fbx (skipped when absent):
+//! stacks listed and chosen by `--take`, frame counts, rates and first frames as GlobalSettings and the
+//! stacks state them (see MANIFEST.tsv), units and up axes, the same Maya scene as ASCII 6.1 and binary
+//! 7.5 posed alike; and a malformed corpus (truncations, flipped bytes, inserted garbage) that must come
+//! back `Ok` with arrays that fit or as one line naming the file, never a panic. The agreement with
+//! Blender's importer is `scripts/check_readers_blender.sh`.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+
+use mocapseg::Take;
+use mocapseg::read::fbx;
+use mocapseg::take::UpAxis;
+
+fn data(name: &str) -> Option<(PathBuf, Vec<u8>)> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/fbx").join(name);
+    match std::fs::read(&p) {
+        Ok(b) => Some((p, b)),
+        Err(_) => {
+            eprintln!("skipping: {} is absent", p.display());
+            None
+        }
+    }
+}
+
+fn read(name: &str, take: Option<&str>) -> Option<Take> {
+    let (p, b) = data(name)?;
+    Some(fbx::read(&p, &b, take).unwrap())
+}
+
+#[test]
+fn stacks_rates_frames_units() {
+    // (file, take, frames, rate, first frame, unit, up, joints)
+    type Case<'a> = (&'a str, Option<&'a str>, usize, f64, i64, &'a str, UpAxis, usize);
+    let cases: [Case; 8] = [
+        ("cmu_01_01_isaacgym_blender.fbx", None, 2752, 120.0, 0, "cm", UpAxis::Y, 38),
+        ("ufbx_blender_279_sausage_7400_binary.fbx", None, 2, 24.0, 0, "m", UpAxis::Y, 4),
+        ("ufbx_blender_279_sausage_7400_binary.fbx", Some("Skeleton|Spin"), 20, 24.0, 0, "m", UpAxis::Y, 4),
+        ("ufbx_blender_279_sausage_7400_binary.fbx", Some("Skeleton|Wiggle"), 20, 24.0, 0, "m", UpAxis::Y, 4),
+        ("ufbx_max_transformed_skin_7500_ascii.fbx", None, 101, 30.0, 0, "cm", UpAxis::Z, 5),
+        ("ufbx_maya_game_sausage_6100_ascii_wiggle.fbx", None, 20, 24.0, 1, "cm", UpAxis::Y, 4),
+        ("ufbx_maya_game_sausage_7500_binary_wiggle.fbx", Some("wiggle"), 20, 24.0, 1, "cm", UpAxis::Y, 4),
+        ("ufbx_motionbuilder_sausage_rrss_7700_ascii.fbx", None, 121, 24.0, 0, "cm", UpAxis::Y, 4),
+    ];
+    for (file, take, frames, rate, first, unit, up, joints) in cases {
+        let Some(t) = read(file, take) else { return };
+        let s = t.skeleton.as_ref().unwrap();
+        assert_eq!((t.frames, t.frame_rate, t.first_frame), (frames, rate, first), "{file} {take:?}");
+        assert_eq!((t.source.unit.as_str(), t.source.up_axis), (unit, up), "{file}");
+        assert_eq!(s.joints.len(), joints, "{file}");
+        assert!(s.joints.iter().enumerate().all(|(j, joint)| joint.parent.is_none_or(|p| p < j)));
+        // it moves (Spin turns a vertical chain about its own axis: the rotations move, not the positions)
+        let a = s.world_at(0);
+        let moved = (0..t.frames)
+            .flat_map(|f| {
+                s.world_at(f).into_iter().zip(a.clone()).map(|(p, q)| (p.1 - q.1).norm() + p.0.angle_to(&q.0))
+            })
+            .fold(0.0, f64::max);
+        assert!(t.frames < 3 || moved > 1e-3, "{file} {take:?}: nothing moves ({moved})");
+    }
+    let Some((p, b)) = data("ufbx_blender_279_sausage_7400_binary.fbx") else { return };
+    assert_eq!(fbx::takes(&p, &b).unwrap(), ["Skeleton|Base", "Skeleton|Spin", "Skeleton|Wiggle"]);
+    let e = fbx::read(&p, &b, Some("Jump")).unwrap_err().to_string();
+    assert!(
+        e.ends_with("no take named \"Jump\": the file has Skeleton|Base, Skeleton|Spin, Skeleton|Wiggle"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_same_maya_scene_as_ascii_61_and_binary_75_poses_alike() {
+    let (Some(a), Some(b)) = (
+        read("ufbx_maya_game_sausage_6100_ascii_wiggle.fbx", None),
+        read("ufbx_maya_game_sausage_7500_binary_wiggle.fbx", None),
+    ) else {
+        return;
+    };
+    let (sa, sb) = (a.skeleton.as_ref().unwrap(), b.skeleton.as_ref().unwrap());
+    let names = |s: &mocapseg::take::Skeleton| s.joints.iter().map(|j| j.name.clone()).collect::<Vec<_>>();
+    assert_eq!(names(sa), names(sb));
+    let mut worst = 0.0f64;
+    for f in 0..a.frames {
+        for (p, q) in sa.world_positions(f).iter().zip(sb.world_positions(f)) {
+            worst = worst.max((p - q).norm());
+        }
+    }
+    assert!(worst < 1e-5, "{worst} m");
+}
+
+fn check(bytes: &[u8], what: &str) -> bool {
+    let path = PathBuf::from("mutant.fbx");
+    match catch_unwind(AssertUnwindSafe(|| fbx::read(&path, bytes, None))) {
+        Err(_) => panic!("reader panicked on {what}"),
+        Ok(Ok(take)) => {
+            let s = take.skeleton.as_ref().expect("skeleton");
+            let n = take.frames * s.joints.len();
+            assert_eq!((s.translations.len(), s.rotations.len()), (n, n), "{what}");
+            false
+        }
+        Ok(Err(e)) => {
+            let text = e.to_string();
+            assert!(text.starts_with("mutant.fbx: "), "{what}: error names no file: {text}");
+            assert!(!text.contains('\n'), "{what}: more than one line: {text}");
+            true
+        }
+    }
+}
+
+#[test]
+fn truncations_garbage_and_flips() {
+    let mut seed = 0x5eed_u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    for name in [
+        "ufbx_maya_game_sausage_7500_binary_wiggle.fbx",
+        "ufbx_blender_279_sausage_7400_binary.fbx",
+        "ufbx_motionbuilder_sausage_rrss_7700_ascii.fbx",
+    ] {
+        let Some((_, b)) = data(name) else { return };
+        for _ in 0..25 {
+            let cut = next() as usize % b.len();
+            let refused = check(&b[..cut], &format!("{name} cut at {cut}"));
+            if b.starts_with(b"Kaydara") {
+                assert!(refused, "{name}: cut at {cut} read");
+                let e = fbx::read(Path::new("cut.fbx"), &b[..cut], None).unwrap_err();
+                assert!(
+                    matches!(e, mocapseg::Error::Parse { place: mocapseg::Place::Byte(_), .. }),
+                    "{name} cut at {cut}: {e}"
+                );
+            }
+            let mut m = b.clone();
+            let at = next() as usize % m.len();
+            m.splice(at..at, (0..1 + next() % 8).map(|_| next() as u8));
+            check(&m, &format!("{name}: garbage at {at}"));
+            let mut m = b.clone();
+            for _ in 0..1 + next() % 4 {
+                let i = next() as usize % m.len();
+                m[i] ^= 1 << (next() % 8);
+            }
+            check(&m, &format!("{name}: flipped bytes"));
+        }
+    }
+    let e = fbx::read(Path::new("v.fbx"), b"Kaydara FBX Binary  \0\x1a\0\x01\0\0\0", None)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "v.fbx: byte 23: FBX version: expected 6000..8000, found 1");
+}
