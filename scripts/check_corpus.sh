@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The corpus checks: every real capture in ../shared/data (BVH, C3D, glTF; and samples/) converted with the release binary
+# The corpus checks: every real capture in ../shared/data (BVH, C3D, glTF, FBX; and samples/) converted with the release binary
 # to .glb, .gltf and .usda by `mocapseg batch`, then every output checked by the tools the ecosystem trusts:
 #   - Khronos glTF-Validator: 0 errors, 0 warnings on every .glb/.gltf
 #   - pygltflib and trimesh load every glTF
@@ -19,9 +19,9 @@ cargo build --release --quiet --bins --examples  # a no-op when fresh; the examp
 rm -rf "$out"; mkdir -p "$out"
 
 inputs=(samples)
-if [ -d "$data" ]; then inputs+=("$data/bvh" "$data/c3d" "$data/gltf"); else echo "check_corpus: $data absent: checking samples/ only"; fi
+if [ -d "$data" ]; then inputs+=("$data/bvh" "$data/c3d" "$data/gltf" "$data/fbx"); else echo "check_corpus: $data absent: checking samples/ only"; fi
 
-tried=$(find "${inputs[@]}" -type f \( -name '*.bvh' -o -name '*.c3d' -o -name '*.glb' -o -name '*.gltf' \) | wc -l)
+tried=$(find "${inputs[@]}" -type f \( -name '*.bvh' -o -name '*.c3d' -o -name '*.glb' -o -name '*.gltf' -o -name '*.fbx' \) | wc -l)
 for ext in glb gltf usda; do
   "$bin" batch "${inputs[@]}" -o "$out/$ext" --to "$ext" --json > "$out/$ext.json" 2> "$out/$ext.log" || {
     cat "$out/$ext.log"; echo "check_corpus: batch to .$ext failed"; exit 1; }
