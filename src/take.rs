@@ -28,7 +28,7 @@ pub struct Take {
     pub frames: usize,
     /// The source's own number for frame 0 (C3D header `first frame`, usually 1; BVH: 1).
     pub first_frame: i64,
-    /// Skeletal animation (BVH, ASF/AMC), if any.
+    /// Skeletal animation (BVH, ASF/AMC, glTF, FBX, C3D ROTATION), if any.
     pub skeleton: Option<Skeleton>,
     /// Marker trajectories (C3D, TRC), if any.
     pub markers: Option<Markers>,

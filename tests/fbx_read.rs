@@ -58,6 +58,15 @@ fn stacks_rates_frames_units() {
             .fold(0.0, f64::max);
         assert!(t.frames < 3 || moved > 1e-3, "{file} {take:?}: nothing moves ({moved})");
     }
+    // Rest offsets from the bind pose (bones 1.9 m apart up the chain), not from the static transforms
+    // (which hold an animated pose in this file: Middle is at (1.13, 1.53, 0) there)
+    let Some(t) = read("ufbx_blender_279_sausage_7400_binary.fbx", None) else { return };
+    let s = t.skeleton.as_ref().unwrap();
+    for (joint, length) in [("Middle", 1.9), ("Top", 1.9)] {
+        let j = s.joints.iter().find(|j| j.name == joint).unwrap();
+        assert!((j.offset.norm() - length).abs() < 1e-5, "{joint}: {}", j.offset);
+        assert!(j.offset.x.abs() < 1e-5 && j.offset.z.abs() < 1e-5, "{joint}: {}", j.offset);
+    }
     let Some((p, b)) = data("ufbx_blender_279_sausage_7400_binary.fbx") else { return };
     assert_eq!(fbx::takes(&p, &b).unwrap(), ["Skeleton|Base", "Skeleton|Spin", "Skeleton|Wiggle"]);
     let e = fbx::read(&p, &b, Some("Jump")).unwrap_err().to_string();

@@ -434,3 +434,28 @@ fn damage_is_named_with_its_byte_offset() {
     let e = error(&glb(&json3, &far));
     assert!(e.contains("expected at most 100 per key"), "{e}");
 }
+
+// ----- the command line: --take and the takes inspect lists -----
+
+#[test]
+fn inspect_lists_the_takes_and_take_chooses_one() {
+    let bin = env!("CARGO_BIN_EXE_mocapseg");
+    let run = |args: &[&str]| std::process::Command::new(bin).args(args).output().unwrap();
+    // --take on a file with one take is a usage error (exit 2), whatever the format
+    let bvh = root().join("samples/xia_angry_13_000.bvh");
+    let out = run(&["inspect", bvh.to_str().unwrap(), "--take", "x"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--take applies to glTF and FBX files"));
+    let Some(dir) = shared("gltf") else { return };
+    let fox = dir.join("khronos_Fox_bevy.glb");
+    let out = run(&["inspect", fox.to_str().unwrap(), "--take", "Walk", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["takes"], serde_json::json!(["Survey", "Walk", "Run"]));
+    assert_eq!((v["frames"].as_u64(), v["format"].as_str()), (Some(18), Some("gltf")));
+    let out = run(&["inspect", fox.to_str().unwrap(), "--take", "Jump"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("no take named \"Jump\": the file has Survey, Walk, Run"), "{err}");
+}

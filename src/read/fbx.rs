@@ -9,10 +9,11 @@
 //!   each joint's parent is its nearest ancestor that is a joint, so the nodes between joints and above
 //!   the root joint (an armature `Null`, the axis and unit conversion) are folded in. A leaf bone is a
 //!   joint (Blender's `_end` bones are kept as joints, as Blender's importer keeps them).
-//! - **Rest offsets** from the nodes' own transforms without animation (`Lcl Translation/Rotation/
-//!   Scaling` with pivots, pre/post rotations and offsets resolved by ufbx), which is the bind pose for
-//!   the files written by the common exporters; the bind pose (`Pose` of type `BindPose`) is not read
-//!   separately.
+//! - **Rest offsets** from the bind pose (`Pose` of type `BindPose`: each joint's bone-to-world matrix)
+//!   when every joint has one there, else from the nodes' own transforms without animation (`Lcl
+//!   Translation/Rotation/Scaling` with pivots, pre/post rotations and offsets resolved by ufbx; a file
+//!   without a mesh, like Blender's export of a bare armature, has no bind pose). Each joint's offset is
+//!   its rest position in its parent joint's frame.
 //! - **Motion**: every node that is a joint or above one is evaluated by ufbx at every frame
 //!   (`ufbx_evaluate_transform`: curves interpolated as the file says, layers blended), world transforms
 //!   follow by forward kinematics with uniform scale, and each joint's local translation and rotation are
@@ -145,6 +146,16 @@ struct Similarity {
     p: Vector3<f64>,
     r: UnitQuaternion<f64>,
     s: f64,
+}
+
+/// A 3×4 affine matrix as a rotation, uniform scale (the cube root of the determinant) and translation.
+fn similarity(m: &ufbx::Matrix) -> Similarity {
+    let basis = nalgebra::Matrix3::new(m.m00, m.m01, m.m02, m.m10, m.m11, m.m12, m.m20, m.m21, m.m22);
+    let det = basis.determinant();
+    let s = det.signum() * det.abs().cbrt();
+    let r =
+        if s.abs() > 1e-12 { UnitQuaternion::from_matrix(&(basis / s)) } else { UnitQuaternion::identity() };
+    Similarity { p: Vector3::new(m.m03, m.m13, m.m23), r, s }
 }
 
 fn v3(v: ufbx::Vec3) -> Vector3<f64> {
@@ -291,7 +302,27 @@ pub fn read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Take> {
             })
             .collect()
     };
-    let rest = locals(&world_of(&|n| nodes[n].local_transform, &mut nonuniform));
+    // The rest pose: the bind pose where every joint has one (bone-to-world matrices, converted to the
+    // Take's space by ufbx), else the nodes' own transforms.
+    let bind: Option<Vec<Option<Similarity>>> = joint_nodes
+        .iter()
+        .map(|&n| {
+            let node = &nodes[n];
+            let pose = node.bind_pose.as_ref()?;
+            ufbx::get_bone_pose(pose, node).map(|b| (n, similarity(&b.bone_to_world)))
+        })
+        .collect::<Option<Vec<_>>>()
+        .map(|poses| {
+            let mut world = vec![None; nodes.len()];
+            for (n, w) in poses {
+                world[n] = Some(w);
+            }
+            world
+        });
+    let rest = match &bind {
+        Some(world) => locals(world),
+        None => locals(&world_of(&|n| nodes[n].local_transform, &mut nonuniform)),
+    };
     let nj = joint_nodes.len();
     let mut translations = Vec::with_capacity(frames * nj);
     let mut rotations = Vec::with_capacity(frames * nj);
