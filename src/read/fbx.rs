@@ -26,9 +26,11 @@
 //!   converts the scene to metres, right-handed, +Y up (its root transform); the source's unit and up axis
 //!   are kept in [`Take::source`].
 //!
-//! Not read: meshes, skin weights, blend shapes, cameras, markers. A damaged binary file is one error
-//! naming the byte offset of the first broken top-level record (checked here before ufbx reads it);
-//! other damage is ufbx's message for the file as a whole. What it leaves to others: everything after
+//! Not read: meshes, skin weights, blend shapes, cameras, markers. Damage is one error: a binary file's
+//! broken record (its end offset outside its parent, before its own name and properties, nesting
+//! without its null record) by its byte offset, an ASCII file's unbalanced braces by their line, both
+//! checked here before ufbx reads the file (ufbx itself says only "Failed to load", for the file as a
+//! whole, for what is left: a broken property, a bad value). What it leaves to others: everything after
 //! the Take.
 
 use std::path::Path;
@@ -67,6 +69,8 @@ fn stack_name(s: &ufbx::AnimStack) -> String {
 fn load(path: &Path, bytes: &[u8]) -> Result<ufbx::SceneRoot> {
     if bytes.starts_with(BINARY_MAGIC) {
         check_binary(path, bytes)?;
+    } else {
+        check_ascii(path, bytes)?;
     }
     let opts = ufbx::LoadOpts {
         ignore_geometry: true,
@@ -90,8 +94,9 @@ fn load(path: &Path, bytes: &[u8]) -> Result<ufbx::SceneRoot> {
     })
 }
 
-/// The binary header and the chain of top-level records: each record's end offset must lie after it and
-/// inside the file, up to the null record that ends the list.
+/// The binary header and the tree of records: every record's end offset lies after its header, name and
+/// properties and inside its parent (the file for the top level), and its nested records fill it up to
+/// the null record that closes them; the top-level list ends with a null record.
 fn check_binary(path: &Path, bytes: &[u8]) -> Result<()> {
     if bytes.len() < 27 {
         return Err(Error::at_byte(
@@ -106,37 +111,100 @@ fn check_binary(path: &Path, bytes: &[u8]) -> Result<()> {
     }
     let wide = version >= 7500;
     let head = if wide { 25 } else { 13 };
-    let mut at = 27usize;
-    loop {
-        if bytes.len() - at < head {
-            return Err(Error::at_byte(
-                path,
-                at as u64,
-                format!(
-                    "FBX record header: expected {head} bytes, {} left (the file is cut short?)",
-                    bytes.len() - at
-                ),
-            ));
-        }
-        let end = if wide {
+    let word = |at: usize| -> u64 {
+        if wide {
             u64::from_le_bytes(bytes[at..at + 8].try_into().expect("8 bytes"))
         } else {
             u32::from_le_bytes(bytes[at..at + 4].try_into().expect("4 bytes")) as u64
-        };
-        if end == 0 {
-            return Ok(()); // the null record ends the top-level list
         }
-        if end <= at as u64 || end > bytes.len() as u64 {
-            return Err(Error::at_byte(
-                path,
-                at as u64,
-                format!(
-                    "FBX record: end offset {end}, expected one after {at} and within the file's {} bytes",
-                    bytes.len()
-                ),
-            ));
+    };
+    // (list start, list end, depth): the top level runs to the file's end and ends with a null record
+    let mut lists: Vec<(usize, usize, usize)> = vec![(27, bytes.len(), 0)];
+    while let Some((mut at, end, depth)) = lists.pop() {
+        loop {
+            let top = depth == 0;
+            if !top && at == end {
+                break; // a record with properties only: no nested list, no null record
+            }
+            if end - at < head {
+                let what = if top { "the file is cut short?" } else { "inside its parent record" };
+                return Err(Error::at_byte(
+                    path,
+                    at as u64,
+                    format!("FBX record header: expected {head} bytes, {} left ({what})", end - at),
+                ));
+            }
+            let record_end = word(at);
+            if record_end == 0 {
+                if !top && at + head != end {
+                    return Err(Error::at_byte(
+                        path,
+                        at as u64,
+                        format!("FBX null record: expected it to end its parent at byte {end}"),
+                    ));
+                }
+                break;
+            }
+            let props_len = word(at + if wide { 16 } else { 8 });
+            let name_len = bytes[at + head - 1] as u64;
+            let body = (at + head) as u64 + name_len + props_len;
+            if record_end > end as u64 || body > record_end {
+                return Err(Error::at_byte(
+                    path,
+                    at as u64,
+                    format!(
+                        "FBX record: end offset {record_end}, expected one at or after its name and properties (byte {body}) and within {}",
+                        if top {
+                            format!("the file's {} bytes", bytes.len())
+                        } else {
+                            format!("its parent (byte {end})")
+                        }
+                    ),
+                ));
+            }
+            if depth >= 64 {
+                return Err(Error::at_byte(
+                    path,
+                    at as u64,
+                    "FBX record: expected at most 64 levels of nesting",
+                ));
+            }
+            if body < record_end {
+                lists.push((body as usize, record_end as usize, depth + 1));
+            }
+            at = record_end as usize;
         }
-        at = end as usize;
+    }
+    Ok(())
+}
+
+/// An ASCII file's braces: every `}` closes a block, every block is closed (outside quoted strings and
+/// `;` comments), so a cut or damaged file is named by its line.
+fn check_ascii(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut open: Vec<usize> = Vec::new();
+    for (i, line) in bytes.split(|&c| c == b'\n').enumerate() {
+        let mut quoted = false;
+        for &c in line {
+            match c {
+                b'"' => quoted = !quoted,
+                b';' if !quoted => break,
+                b'{' if !quoted => open.push(i + 1),
+                b'}' if !quoted => {
+                    let Some(_) = open.pop() else {
+                        return Err(Error::at_line(path, i + 1, "FBX: a `}` that closes no block"));
+                    };
+                }
+                _ => {}
+            }
+        }
+    }
+    match open.last() {
+        Some(&line) => Err(Error::at_line(
+            path,
+            bytes.split(|&c| c == b'\n').count(),
+            format!("FBX: the file ends inside the block opened at line {line}: expected `}}` (cut short?)"),
+        )),
+        None => Ok(()),
     }
 }
 
