@@ -4,6 +4,9 @@
 //!   (every channel's key times and values within 1e-6; a quaternion and its negation are equal), and
 //!   the Take read back poses every joint within 1e-5 m of the BVH's own forward kinematics (the GLB
 //!   stores f32).
+//! - **Markers**: C3D files (samples/ and six of ../shared/data/c3d) → our GLB → Take: the same labels,
+//!   descriptions, rate and first frame, gaps identical, seen positions within 1e-6 m, and GLB → Take →
+//!   GLB within 1e-6.
 //! - **Khronos samples** (../shared/data/gltf: CesiumMan, Fox as GLB and as .gltf + .bin, SimpleSkin with
 //!   data: URIs): every joint's world position at every frame within 1e-4 m of forward kinematics over
 //!   the file's nodes by the `gltf` crate and tests/support/gltf_read.rs, each take of the Fox by
@@ -158,6 +161,58 @@ fn our_glb_round_trips_through_the_take() {
     }
     eprintln!(
         "glTF round trip: {files} BVH files, GLB → Take → GLB worst difference {worst_glb:.2e}, joints worst {worst_fk:.2e} m from the BVH's FK"
+    );
+}
+
+#[test]
+fn our_marker_glb_round_trips_through_the_take() {
+    let mut files = vec![
+        root().join("samples/c3dorg-s03_gait-pig.c3d"),
+        root().join("samples/kt_optitrack_tennis_serve.c3d"),
+    ];
+    if let Some(dir) = shared("c3d") {
+        let mut more: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        more.sort();
+        files.extend(more.into_iter().filter(|p| p.extension().is_some_and(|e| e == "c3d")).take(6));
+    }
+    let (mut worst, mut worst_glb, mut n) = (0.0f64, 0.0f64, 0);
+    for path in files {
+        let source = mocapseg::read::open(&path, &ReadOptions::default()).unwrap();
+        let Some(sm) = source.markers.as_ref().filter(|m| m.count() > 0 && source.frames > 0) else {
+            continue;
+        };
+        let glb = to_glb(&source, &GltfOptions::default()).unwrap();
+        let take = reader::read(Path::new("m.glb"), &glb, None).unwrap();
+        assert_eq!(
+            (take.frames, take.frame_rate, take.first_frame),
+            (source.frames, source.frame_rate, source.first_frame),
+            "{}",
+            path.display()
+        );
+        let tm = take.markers.as_ref().expect("markers read back");
+        assert_eq!((&tm.labels, &tm.descriptions), (&sm.labels, &sm.descriptions), "{}", path.display());
+        for f in 0..source.frames {
+            for k in 0..sm.count() {
+                let i = sm.index(f, k);
+                let seen = sm.residuals[i] >= 0.0 && sm.positions[i].iter().all(|c| c.is_finite());
+                assert_eq!(tm.valid(f, k), seen, "{} frame {f} marker {k}", path.display());
+                if seen {
+                    let d = (0..3)
+                        .map(|c| (sm.positions[i][c] - tm.positions[i][c]).abs() as f64)
+                        .fold(0.0, f64::max);
+                    worst = worst.max(d);
+                } else {
+                    assert!(tm.positions[i].iter().all(|c| c.is_nan()));
+                }
+            }
+        }
+        let again = to_glb(&take, &GltfOptions::default()).unwrap();
+        worst_glb = worst_glb.max(glb_difference(&glb, &again));
+        n += 1;
+    }
+    assert!(n >= 2 && worst < 1e-6 && worst_glb < 1e-6, "{n} files, markers {worst}, GLB {worst_glb}");
+    eprintln!(
+        "glTF marker round trip: {n} C3D files, markers worst {worst:.2e} m, GLB → Take → GLB worst {worst_glb:.2e}, gaps identical"
     );
 }
 

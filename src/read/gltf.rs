@@ -29,7 +29,12 @@
 //!   original source's unit and up axis in [`Take::source`] (`scenes[0].extras.mocapseg.source`), so a
 //!   BVH or C3D writer can restore them.
 //!
-//! Not read: meshes, materials, morph weights, cameras, marker nodes; sparse accessors are refused (an
+//! - **Markers** of our own files (nodes marked `extras.mocapseg.marker`, under the `markers` group):
+//!   label, description, world position per frame, and a gap wherever the node's scale is 0 (our
+//!   writer's STEP visibility channel); a seen sample gets residual 0 (the source's residuals are not in
+//!   the file).
+//!
+//! Not read: meshes, materials, morph weights, cameras, other files' marker-like nodes; sparse accessors are refused (an
 //! error, not a silent zero). A damaged file is one error naming the file, the byte offset (in the GLB,
 //! or in the external buffer that holds the bytes; problems found in the JSON's meaning name the JSON
 //! chunk's start and the JSON path) and what was expected. What it leaves to others: everything after
@@ -44,7 +49,7 @@ use json::animation::{Interpolation, Property};
 use json::validation::Checked;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
-use crate::take::{EndSite, Format, Joint, Skeleton, Source, UpAxis};
+use crate::take::{EndSite, Format, Joint, Markers, Skeleton, Source, UpAxis};
 use crate::{Error, Result, Take};
 
 /// Whether the bytes are glTF: the GLB magic, or a JSON object with an `"asset"` key.
@@ -597,8 +602,11 @@ impl<'a> Doc<'a> {
 
         // Which nodes are joints.
         let ours = self.our_joints();
+        let our_markers = self.our_markers();
         let joint_nodes: Vec<usize> = if let Some(ours) = &ours {
             ours.clone()
+        } else if our_markers.is_some() {
+            Vec::new() // our file of markers alone
         } else if !root.skins.is_empty() {
             let driven = |s: &json::Skin| {
                 s.joints.iter().filter(|j| tracks.iter().any(|t| t.node == j.value())).count()
@@ -624,7 +632,8 @@ impl<'a> Doc<'a> {
             js.dedup();
             self.depth_first(js, &parent)
         };
-        if joint_nodes.is_empty() {
+        let marker_nodes = our_markers.unwrap_or_default();
+        if joint_nodes.is_empty() && marker_nodes.is_empty() {
             return Err(Error::Unsupported {
                 file: self.path.to_path_buf(),
                 message: "no skin and no animated node: nothing to read as a skeleton".into(),
@@ -652,7 +661,7 @@ impl<'a> Doc<'a> {
         }
         // The nodes to pose: joints and their ancestors, parents first.
         let mut needed = vec![false; nodes];
-        for &n in &joint_nodes {
+        for &n in joint_nodes.iter().chain(&marker_nodes) {
             let mut at = Some(n);
             while let Some(a) = at {
                 if needed[a] {
@@ -786,6 +795,8 @@ impl<'a> Doc<'a> {
         let mut translations = Vec::with_capacity(frames * nj);
         let mut rotations = Vec::with_capacity(frames * nj);
         let tol = 1e-3 / rate;
+        let mut positions: Vec<[f32; 3]> = Vec::with_capacity(frames * marker_nodes.len());
+        let mut residuals: Vec<f32> = Vec::with_capacity(frames * marker_nodes.len());
         for f in 0..frames {
             let t = t0 + f as f64 / rate;
             let pose = |n: usize| {
@@ -806,6 +817,19 @@ impl<'a> Doc<'a> {
             for (t, r) in locals(&world) {
                 translations.push(t);
                 rotations.push(r);
+            }
+            // a marker is seen while its node (and every node above it) has a scale above 0
+            for &n in &marker_nodes {
+                match world.0[n] {
+                    Some(w) if w.s > 0.0 => {
+                        positions.push([w.p.x as f32, w.p.y as f32, w.p.z as f32]);
+                        residuals.push(0.0);
+                    }
+                    _ => {
+                        positions.push([f32::NAN; 3]);
+                        residuals.push(-1.0);
+                    }
+                }
             }
         }
         if !nonuniform.is_empty() {
@@ -874,8 +898,21 @@ impl<'a> Doc<'a> {
             frame_rate: rate,
             frames,
             first_frame,
-            skeleton: Some(Skeleton { joints, translations, rotations }),
-            markers: None,
+            skeleton: (!joints.is_empty()).then_some(Skeleton { joints, translations, rotations }),
+            markers: (!marker_nodes.is_empty()).then(|| Markers {
+                labels: marker_nodes.iter().map(|&n| self.node_name(n)).collect(),
+                descriptions: marker_nodes
+                    .iter()
+                    .map(|&n| {
+                        let e = mocapseg_extras(&root.nodes[n].extras);
+                        e.and_then(|v| v.get("description").and_then(|d| d.as_str()).map(String::from))
+                            .unwrap_or_default()
+                    })
+                    .collect(),
+                camera_masks: vec![0; positions.len()],
+                positions,
+                residuals,
+            }),
             events: Vec::new(),
             analog: None,
             source,
@@ -919,6 +956,22 @@ impl<'a> Doc<'a> {
             .then(|| marked.into_iter().map(|m| m.1).collect())
     }
 
+    /// The marker nodes our writer marked (`extras.mocapseg.marker`), in its index order, if every index
+    /// 0..n is there once.
+    fn our_markers(&self) -> Option<Vec<usize>> {
+        let mut marked: Vec<(u64, usize)> = Vec::new();
+        for (n, node) in self.root.nodes.iter().enumerate() {
+            if let Some(m) =
+                mocapseg_extras(&node.extras).and_then(|v| v.get("marker").and_then(|m| m.as_u64()))
+            {
+                marked.push((m, n));
+            }
+        }
+        marked.sort_unstable();
+        (!marked.is_empty() && marked.iter().enumerate().all(|(i, m)| m.0 == i as u64))
+            .then(|| marked.into_iter().map(|m| m.1).collect())
+    }
+
     fn scene_extras(&self, key: &str) -> Option<serde_json::Value> {
         let scene = self.root.scene.map_or(0, |s| s.value());
         self.root.scenes.get(scene).and_then(|s| mocapseg_extras(&s.extras)).and_then(|v| v.get(key).cloned())
@@ -928,7 +981,10 @@ impl<'a> Doc<'a> {
     fn stated_take(&self) -> Option<StatedTake> {
         let v = self.scene_extras("take")?;
         let s: StatedTake = serde_json::from_value(v).ok()?;
-        (s.frame_rate.is_finite() && s.frame_rate > 0.0 && self.our_joints().is_some()).then_some(s)
+        (s.frame_rate.is_finite()
+            && s.frame_rate > 0.0
+            && (self.our_joints().is_some() || self.our_markers().is_some()))
+        .then_some(s)
     }
 
     fn stated_source(&self) -> Option<Source> {
