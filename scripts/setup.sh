@@ -44,6 +44,8 @@ fi
 missing=()
 [ -x /usr/bin/chromium ] || missing+=(chromium)
 command -v rsvg-convert > /dev/null || missing+=(librsvg2-bin)
+# the ufbx crate (FBX input) compiles its C library with cc
+command -v cc > /dev/null || missing+=(gcc)
 if [ "${#missing[@]}" -gt 0 ]; then
   echo "setup: apt-get install ${missing[*]}" >&2
   apt-get update -qq
