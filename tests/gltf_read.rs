@@ -468,6 +468,14 @@ fn damage_is_named_with_its_byte_offset() {
         )),
         "{e}"
     );
+    // A stride shorter than an element (which would read one place over and over, for any count)
+    let strided = json.replace(
+        "\"bufferViews\":[{\"buffer\":0,\"byteLength\":8}]",
+        "\"bufferViews\":[{\"buffer\":0,\"byteLength\":8},{\"buffer\":0,\"byteLength\":8,\"byteStride\":4}]",
+    )
+    .replace("{\"bufferView\":0,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"}", "{\"bufferView\":1,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"}");
+    let e = error(&glb(&strided, &bin));
+    assert!(e.contains("bufferViews[1].byteStride 4: expected at least the 16 bytes"), "{e}");
     // Decreasing key times
     let json2 = json.replace("\"count\":2,\"type\":\"VEC4\"", "\"count\":0,\"type\":\"VEC4\"");
     let e = error(&glb(&json2, &[0, 0, 128, 63, 0, 0, 0, 0]));

@@ -329,6 +329,19 @@ pub fn read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Take> {
         });
     }
     let frames = span as usize + 1;
+    let samples = frames as u64 * joint_nodes.len() as u64;
+    if samples > super::sample_limit(bytes.len()) {
+        return Err(Error::Limit {
+            file: path.to_path_buf(),
+            place: Place::Whole,
+            message: format!(
+                "FBX take of {frames} frames × {} joints: expected at most {} samples for a file of {} bytes",
+                joint_nodes.len(),
+                super::sample_limit(bytes.len()),
+                bytes.len()
+            ),
+        });
+    }
     let mut warnings = Vec::new();
     let mut nonuniform: Vec<usize> = Vec::new();
     let world_of = |local: &dyn Fn(usize) -> ufbx::Transform, nonuniform: &mut Vec<usize>| {

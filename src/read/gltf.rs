@@ -96,6 +96,8 @@ struct Doc<'a> {
     /// Offset of the JSON text in the file (20 in a GLB, 0 in a .gltf).
     json_at: u64,
     buffers: Vec<Buffer<'a>>,
+    /// The file's length (with its external buffers), for the size check of the take.
+    file_len: usize,
 }
 
 /// The JSON document and, for a GLB, its BIN chunk (offset, bytes).
@@ -349,7 +351,9 @@ impl<'a> Doc<'a> {
             }
             buffers.push(buffer);
         }
-        Ok(Doc { path, root, json_at, buffers })
+        let file_len = bytes.len()
+            + buffers.iter().map(|b| if b.file == path { 0 } else { b.data.len() }).sum::<usize>();
+        Ok(Doc { path, root, json_at, buffers, file_len })
     }
 
     /// An error about the JSON's meaning: at the JSON's start, naming the JSON path.
@@ -421,6 +425,12 @@ impl<'a> Doc<'a> {
         let view_len = view.byte_length.0;
         let start = view_start.checked_add(a.byte_offset.map_or(0, |o| o.0));
         let stride = view.byte_stride.map_or(elem, |s| s.0 as u64);
+        if stride < elem {
+            return Err(self.bad(format!(
+                "bufferViews[{}].byteStride {stride}: expected at least the {elem} bytes of an element of accessors[{index}] ({what})",
+                view_index.value()
+            )));
+        }
         let need =
             count.checked_sub(1).map_or(Some(0), |c| c.checked_mul(stride).and_then(|x| x.checked_add(elem)));
         let end = start.zip(need).and_then(|(s, k)| s.checked_add(k));
@@ -716,6 +726,18 @@ impl<'a> Doc<'a> {
                 (30.0, 1, first.copied().unwrap_or(0.0))
             }
         };
+        let samples = frames as u64 * (joint_nodes.len() + marker_nodes.len()) as u64;
+        if samples > super::sample_limit(self.file_len) {
+            return Err(Error::limit(
+                self.path,
+                self.json_at,
+                format!(
+                    "{frames} frames × {} joints and markers: expected at most {} samples for a file this size",
+                    joint_nodes.len() + marker_nodes.len(),
+                    super::sample_limit(self.file_len)
+                ),
+            ));
+        }
         let first_frame = stated.as_ref().map_or(1 + (t0 * rate).round() as i64, |s| s.first_frame);
 
         // Pose every needed node per frame; read the joints back relative to their parent joints.

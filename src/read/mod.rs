@@ -126,6 +126,14 @@ fn sniff_file(path: &Path) -> Result<Option<Format>> {
     Ok(detect(path, &head))
 }
 
+/// The most (frame, joint or marker) samples a reader that bakes keys onto frames (glTF, FBX) makes from a
+/// file of `file_len` bytes: 8 per byte (a file keyed densely stores 16 or more bytes per sample; a
+/// key-reduced one far fewer) plus ten million, so that a file that asks for absurd frames is refused
+/// before it is allocated.
+pub(crate) fn sample_limit(file_len: usize) -> u64 {
+    8 * file_len as u64 + 10_000_000
+}
+
 /// The takes a file holds, by name, for the formats that hold several (glTF animations, FBX animation stacks); `None` for the
 /// others.
 pub fn takes(path: &Path) -> Result<Option<Vec<String>>> {
