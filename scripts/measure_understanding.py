@@ -7,10 +7,15 @@ about real captures. Prints tables and one summary line with three figures:
    frames of the same count and against the exact expected hit rate of uniformly random key frames.
 2. Known cuts (BVH clips of different actions on one skeleton, concatenated A B A B): precision, recall and F
    of episode boundaries within +-0.25 s of the true cuts, and whether the repeats of a clip get the same
-   episode ids.
+   episode ids. Whole-body episodes are cycles (one stride, one kick) by default, so most of their
+   boundaries are inside a clip and precision is not what they are for: recall says whether the cuts are
+   among them; activities (part 5) are the level scored by P/R/F against the cuts.
+2b. Whole-body episodes on every BVH take longer than 10 s: how many, their median length, and the share of
+   them whose id recurs.
 3. Repetition (walking takes): gait cycles from the hip flexion angle (its peaks, one per cycle); the
-   fraction of cycles whose per-body primitive symbol string equals the previous cycle's, against the same
-   figure with the symbols shuffled among that body's segments.
+   fraction of cycles whose per-body primitive string equals the previous cycle's, against the same
+   figure with the symbols shuffled among that body's segments. A cycle's string is the body's primitive
+   occurrences (runs of adjacent segments with one symbol) whose middle frame falls in the cycle.
 
 4. and 5. (scripts/measure_activities.py): whole-body activity boundaries against the Fox et al. labels of
    two CMU exercise takes, beside ruptures Pelt / KernelCPD / evenly spaced cuts, and against known cuts.
@@ -382,6 +387,36 @@ def known_cuts(tmp, extra):
     return p, r, f, rep_same, rep_total
 
 
+def episodes_repeat(extra):
+    """Whole-body episodes on every BVH take longer than 10 s: how many, how long, and how many of them
+    are in an id that recurs (the repeats of a movement should share an id)."""
+    print()
+    print(f"2b. Whole-body episodes on the BVH takes longer than 10 s (segment --episodes {' '.join(extra)})")
+    print(f"{'take':40} {'s':>6} {'episodes':>8} {'ids':>4} {'median s':>8} {'in a repeated id':>16}")
+    shares, multi, total = [], 0, 0
+    for name in sorted(os.listdir(os.path.join(DATA, "bvh"))):
+        path = os.path.join(DATA, "bvh", name)
+        if not name.endswith(".bvh"):
+            continue
+        _, ft, rows, _ = read_bvh(path)
+        if len(rows) * ft <= 10.0:
+            continue
+        doc = run_json(["segment", path, "--episodes", "--json"] + extra + feasible_bodies(path))
+        eps = doc["whole_body"]["episodes"]
+        counts = {}
+        for e in eps:
+            counts[e["id"]] = counts.get(e["id"], 0) + 1
+        rep = sum(1 for e in eps if counts[e["id"]] > 1) / len(eps) if eps else 0.0
+        med = float(np.median([e["end_time"] - e["start_time"] for e in eps])) if eps else 0.0
+        shares.append(rep)
+        total += 1
+        multi += int(len(eps) > 1)
+        print(f"{name[:40]:40} {len(rows) * ft:6.1f} {len(eps):8} {len(counts):4} {med:8.2f} {rep:16.2f}")
+    share = float(np.mean(shares)) if shares else 0.0
+    print(f"{'overall':40} {'':6} {'':8} {'':4} {'':8} {share:16.2f}  ({multi} of {total} takes with more than one)")
+    return share, multi, total
+
+
 # ---------------------------------------------------------------------------------------------- part 3
 
 
@@ -422,10 +457,17 @@ def gait_cycles(path):
 
 
 def strings_per_cycle(segments, symbols, bounds):
-    starts = [s["start"] for s in segments]
+    """Each cycle's primitive string: the body's primitive occurrences (runs of adjacent segments with one
+    symbol, as the annotation's episodes read them) whose middle frame falls in the cycle."""
+    runs = []
+    for seg, sym in zip(segments, symbols):
+        if runs and runs[-1][2] == sym:
+            runs[-1][1] = seg["end"]
+        else:
+            runs.append([seg["start"], seg["end"], sym])
     out = []
     for a, b in zip(bounds, bounds[1:]):
-        out.append(tuple(sym for st, sym in zip(starts, symbols) if a <= st < b))
+        out.append(tuple(sym for st, en, sym in runs if a <= (st + en) / 2 < b))
     return out
 
 
@@ -501,6 +543,7 @@ def main():
         g, ge, gr = gait_events(tmp)
         gd, gdr = gait_events_default(extra)
         p, r, f, same, total = known_cuts(tmp, extra)
+        ep_share, ep_multi, ep_total = episodes_repeat(extra)
         rs, rr, rc = repetition(extra)
         import measure_activities  # parts 4 and 5: activities against people and known cuts
 
@@ -508,7 +551,8 @@ def main():
     print()
     print(f"summary: gait events hit {g:.2f} (even {ge:.2f}, random {gr:.2f}), with default bodies and solver "
           f"{gd:.2f} (chance {gdr:.2f}, x{gd / max(gdr, 1e-9):.1f}); known cuts whole-body "
-          f"P {p:.2f} R {r:.2f} F {f:.2f}, repeats same ids {same}/{total}; "
+          f"P {p:.2f} R {r:.2f} F {f:.2f}, repeats same ids {same}/{total}; whole-body episodes in a repeated id "
+          f"{ep_share:.2f} ({ep_multi} of {ep_total} takes over 10 s with more than one); "
           f"repeated cycles {rs:.2f} (shuffled {rr:.2f}, cyclic {rc:.2f})")
     print("summary: " + measure_activities.summary(act_fig, act_cuts))
     return 0

@@ -13,10 +13,11 @@ use crate::bodies::{self, BodyKind, MarkerSet, RigidBody};
 use crate::segment::cost::{Constraints, Cost};
 use crate::segment::signal::{L2, Poly, Signal};
 use crate::segment::{self, Model, Request, Segmentation, Solver};
-use crate::understand::activities;
 use crate::understand::episodes::{self as ve, VotingExperts};
 use crate::understand::primitives::{self, Labeller, Quantizer};
+use crate::understand::strokes;
 use crate::understand::vocabulary::{self, RotationLabeller};
+use crate::understand::{activities, cycles};
 use crate::{Error, Result, Take};
 
 /// The cost model, by its command-line name.
@@ -107,19 +108,23 @@ pub enum WholeBodyEpisodes {
     /// neighbourhood wins. Measured on real takes (`scripts/measure_understanding.py`), Voting Experts over
     /// the whole-body tuples finds no cut at all: nearly every tuple of per-body symbols is new, so there
     /// is no repeated vocabulary to vote with.
-    #[default]
     Consensus,
+    /// Cycles of each activity's leading body ([`cycles`]): one step, one jumping jack; ids shared by
+    /// the repeats of a movement.
+    #[default]
+    Cycles,
     /// Voting Experts over the whole-body symbol sequence (one symbol per distinct tuple of body symbols).
     Tuples,
 }
 
 impl WholeBodyEpisodes {
-    /// Parses `consensus` or `tuples`.
+    /// Parses `cycles`, `consensus` or `tuples`.
     pub fn parse(name: &str) -> Result<WholeBodyEpisodes> {
         match name {
+            "cycles" => Ok(WholeBodyEpisodes::Cycles),
             "consensus" => Ok(WholeBodyEpisodes::Consensus),
             "tuples" => Ok(WholeBodyEpisodes::Tuples),
-            _ => Err(Error::Invalid(format!("--whole-body {name}: expected consensus or tuples"))),
+            _ => Err(Error::Invalid(format!("--whole-body {name}: expected cycles, consensus or tuples"))),
         }
     }
 }
@@ -195,6 +200,8 @@ struct BodyResult {
     fitted: Vec<String>,
     /// The body's markers' mean position (for the labels' directions).
     reach: Option<[f64; 3]>,
+    /// A rotation body's rotation path, for the stroke primitives ([`strokes::rotation_path`]).
+    path: Option<Vec<[f64; 3]>>,
 }
 
 /// Analyses a take: every body segmented (in parallel), then primitives and episodes as asked.
@@ -395,6 +402,8 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
                 .collect(),
         };
         let reach = mean_position(t);
+        let path = (matches!(options.primitives, Some(Quantizer::Strokes)) && b.kind == BodyKind::Rotation)
+            .then(|| strokes::rotation_path(t));
         done.push(BodyResult {
             seg,
             markers: b.marker_names.clone(),
@@ -402,6 +411,7 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
             bound,
             fitted,
             reach,
+            path,
         });
     }
     if done.is_empty() {
@@ -414,7 +424,11 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
     }
     let segs: Vec<Segmentation> = done.iter().map(|d| d.seg.clone()).collect();
     let markers: Vec<Vec<String>> = done.iter().map(|d| d.markers.clone()).collect();
-    let words = Orientation { left: take_left(take), reach: done.iter().map(|d| d.reach).collect() };
+    let words = Orientation {
+        left: take_left(take),
+        reach: done.iter().map(|d| d.reach).collect(),
+        paths: done.iter_mut().map(|d| d.path.take()).collect(),
+    };
     let mut annotation = annotate(take.frame_rate, take.frames, &segs, &markers, &words, options)?;
     for (body, d) in annotation.bodies.iter_mut().zip(&done) {
         body.frame = Some(d.frame.clone());
@@ -484,11 +498,12 @@ pub fn nothing_to_segment(take: &Take, options: &Options, why: &str) -> Result<A
 }
 
 /// What the labels' directions need ([`vocabulary`]): the subject's left, and each body's children's mean
-/// position relative to its joint.
+/// position relative to its joint; and what the stroke primitives need: each rotation body's path.
 #[derive(Debug, Clone, Default)]
 struct Orientation {
     left: Option<[f64; 3]>,
     reach: Vec<Option<[f64; 3]>>,
+    paths: Vec<Option<Vec<[f64; 3]>>>,
 }
 
 /// The subject's left from the take's paired names: a skeleton's joints at rest, else the markers at the
@@ -656,6 +671,7 @@ fn annotate(
         None => (None, None, None),
         Some(Quantizer::Uniform { steps }) => (Some("uniform".to_string()), Some(steps.clone()), None),
         Some(Quantizer::Codebook { k, .. }) => (Some("codebook".to_string()), None, Some(*k)),
+        Some(Quantizer::Strokes) => (Some("strokes".to_string()), None, None),
     };
     let settings = Settings {
         model: options.model.name(),
@@ -684,6 +700,9 @@ fn annotate(
         warnings: Vec::new(),
     };
     let mut body_symbols: Vec<Vec<u32>> = Vec::new();
+    let mut movement_classes: Vec<Option<Vec<u32>>> = Vec::new();
+    // How far (rad) each body's segments turn along its main axis (stroke primitives only; empty else).
+    let mut stroke_motion: Vec<Vec<f64>> = vec![Vec::new(); segs.len()];
     let mut body_labels: Vec<std::collections::BTreeMap<u32, String>> = Vec::new();
     // How fast each body's primitives turn (peak rad/frame of the representative; 0 for other layouts),
     // to name the liveliest body first.
@@ -728,11 +747,13 @@ fn annotate(
                 dims = n;
             }
             let q = fit_quantizer(q, dims.len());
+            let path = words.paths.get(b).and_then(Option::as_ref);
+            let rotation_words = || {
+                let reach = words.reach.get(b).copied().flatten();
+                RotationLabeller::new(s.body.clone()).oriented(words.left, reach)
+            };
             let labeller: Box<dyn Labeller> = match body_model {
-                ModelChoice::Newton | ModelChoice::NewtonDirect => {
-                    let reach = words.reach.get(b).copied().flatten();
-                    Box::new(RotationLabeller::new(s.body.clone()).oriented(words.left, reach))
-                }
+                ModelChoice::Newton | ModelChoice::NewtonDirect => Box::new(rotation_words()),
                 ModelChoice::Translation => Box::new(vocabulary::TranslationLabeller {
                     body: s.body.clone(),
                     frame_rate,
@@ -740,7 +761,19 @@ fn annotate(
                 }),
                 _ => Box::new(PlainLabeller { body: s.body.clone() }),
             };
-            let quantized = primitives::quantize(&vectors, &q, &dims, labeller.as_ref())?;
+            let quantized = match (&q, body_model, path) {
+                (Quantizer::Strokes, ModelChoice::Newton | ModelChoice::NewtonDirect, Some(path)) => {
+                    let spans: Vec<(usize, usize)> = s.segments.iter().map(|g| (g.start, g.end)).collect();
+                    let net = strokes::net_changes(path, &spans);
+                    let st = strokes::strokes(&net, &Default::default());
+                    stroke_motion[b] = st.angle.iter().map(|a| a.abs()).collect();
+                    stroke_primitives(&st, &vectors, &rotation_words())
+                }
+                (Quantizer::Strokes, ModelChoice::Translation, _) => {
+                    by_words(&vectors, &dims, labeller.as_ref())
+                }
+                _ => primitives::quantize(&vectors, &q, &dims, labeller.as_ref())?,
+            };
             let mut labels = std::collections::BTreeMap::new();
             for (g, &sym) in body.segments.iter_mut().zip(&quantized.symbols) {
                 let label =
@@ -752,6 +785,16 @@ fn annotate(
             body_speeds.push(
                 quantized.primitives.iter().map(|p| (p.symbol, peak_speed(&dims, &p.center))).collect(),
             );
+            // What activities read of a segment: a class that tells movements apart (the codebook over the
+            // fitted parameters), not the strokes, which are built to repeat (+, −, +, − in every cyclic
+            // movement alike).
+            if matches!(q, Quantizer::Strokes) {
+                let codebook = Quantizer::Codebook { k: primitives::STROKES_FALLBACK_K, seed: 1 };
+                movement_classes
+                    .push(Some(primitives::quantize(&vectors, &codebook, &dims, labeller.as_ref())?.symbols));
+            } else {
+                movement_classes.push(None);
+            }
             body_symbols.push(quantized.symbols);
             body_labels.push(labels);
         }
@@ -761,11 +804,45 @@ fn annotate(
         if options.primitives.is_none() {
             return Err(Error::Invalid("episodes need primitives (a quantizer)".into()));
         }
+        // Activities first: they read the segments' movement classes, not the episodes, and cycles read
+        // the activities.
+        let mut classed = out.bodies.clone();
+        for (body, classes) in classed.iter_mut().zip(&movement_classes) {
+            if let Some(classes) = classes {
+                for (g, &c) in body.segments.iter_mut().zip(classes) {
+                    g.symbol = Some(c);
+                }
+            }
+        }
+        let mut activities = activities::activities(&classed, &[], frames, frame_rate, &Default::default());
+        let spans: Vec<(usize, usize)> = activities.iter().map(|a| (a.start, a.end)).collect();
+        let min_frames = ((cycles::MIN_SECONDS * frame_rate).round() as usize).max(1);
+        let by_strokes = matches!(options.primitives, Some(Quantizer::Strokes));
         let mut window_used = None;
         let mut threshold_used = None;
-        for (body, (symbols, labels)) in out.bodies.iter_mut().zip(body_symbols.iter().zip(&body_labels)) {
-            let intervals: Vec<[usize; 2]> = body.segments.iter().map(|g| [g.start, g.end]).collect();
-            let (eps, w, t) = find_episodes(voting, symbols, &intervals, labels, frame_rate);
+        for (b, (body, (symbols, labels))) in
+            out.bodies.iter_mut().zip(body_symbols.iter().zip(&body_labels)).enumerate()
+        {
+            if by_strokes {
+                // Two symbols alternating leave Voting Experts nothing to vote on: a body's episodes are
+                // its own cycles (one back-and-forth), as the whole body's are.
+                let found = cycles::cycles(
+                    std::slice::from_ref(body),
+                    std::slice::from_ref(&stroke_motion[b]),
+                    &spans,
+                    frames,
+                    min_frames,
+                );
+                body.episodes = cycle_episodes(&found, std::slice::from_ref(body), frame_rate);
+                continue;
+            }
+            // One symbol per primitive occurrence: adjacent segments with one symbol are one movement
+            // (a stroke that the optimal segmentation cut where its acceleration changed).
+            let runs = strokes::runs(symbols);
+            let run_symbols: Vec<u32> = runs.iter().map(|r| r.0).collect();
+            let intervals: Vec<[usize; 2]> =
+                runs.iter().map(|r| [body.segments[r.1].start, body.segments[r.2 - 1].end]).collect();
+            let (eps, w, t) = find_episodes(voting, &run_symbols, &intervals, labels, frame_rate);
             body.episodes = eps;
             window_used = window_used.or(w);
             threshold_used = threshold_used.or(t);
@@ -805,18 +882,187 @@ fn annotate(
                 let cuts = interval_cuts(&intervals, &frames_cut);
                 episodes_at(&wb.symbols, &cuts, &intervals, &labels, frame_rate)
             }
+            WholeBodyEpisodes::Cycles => {
+                let found = cycles::cycles(&out.bodies, &stroke_motion, &spans, frames, min_frames);
+                let frames_cut: Vec<usize> = found.iter().skip(1).map(|c| c.start).collect();
+                let cuts = interval_cuts(&intervals, &frames_cut);
+                let mut eps = episodes_at(&wb.symbols, &cuts, &intervals, &labels, frame_rate);
+                // the cycles' ids, by where each episode starts (every cut is an interval start)
+                let mut order: Vec<u32> = Vec::new();
+                for e in &mut eps {
+                    if let Some(c) = found.iter().find(|c| c.start == e.start) {
+                        e.id = match order.iter().position(|&i| i == c.id) {
+                            Some(i) => i as u32,
+                            None => {
+                                order.push(c.id);
+                                (order.len() - 1) as u32
+                            }
+                        };
+                    }
+                }
+                eps
+            }
         };
         for e in &mut episodes {
             e.label = whole_body_episode_label(&out.bodies, e.start, e.end);
         }
+        if options.whole_body == WholeBodyEpisodes::Cycles && by_strokes {
+            let min_frames = ((cycles::MIN_SECONDS * frame_rate).round() as usize).max(1);
+            let found = cycles::cycles(&out.bodies, &stroke_motion, &spans, frames, min_frames);
+            let named = cycle_episodes(&found, &out.bodies, frame_rate);
+            let others = |start: usize, end: usize| {
+                out.bodies
+                    .iter()
+                    .filter(|b| {
+                        b.segments.iter().any(|g| {
+                            g.start < end
+                                && g.end > start
+                                && !vocabulary::is_still(g.label.as_deref().unwrap_or(""))
+                        })
+                    })
+                    .count()
+            };
+            for e in &mut episodes {
+                if let Some(n) = named.iter().find(|n| n.start == e.start) {
+                    let more = others(e.start, e.end).saturating_sub(1);
+                    e.label = vocabulary::leading(&n.label, more);
+                }
+            }
+        }
         out.settings.window = window_used.or(Some(voting.window));
         out.settings.threshold = threshold_used.map(|t| t as f64);
-        let activities =
-            activities::activities(&out.bodies, &episodes, frames, frame_rate, &Default::default());
+        for a in &mut activities {
+            a.episodes.clear();
+            for e in episodes.iter().filter(|e| e.start < a.end && e.end > a.start) {
+                if !a.episodes.contains(&e.id) {
+                    a.episodes.push(e.id);
+                }
+            }
+        }
         out.whole_body =
             Some(SequenceAnnotation { intervals, symbols: wb.symbols, labels, episodes, activities });
     }
     Ok(out)
+}
+
+/// Episodes of cycles (`cycles`): frames and ids as found, the leading body's strokes as symbols, and
+/// its strokes as one phrase for a label (`LeftUpLeg swings forward then back`); a cycle without a
+/// leader is `all hold still`.
+fn cycle_episodes(
+    found: &[cycles::Cycle],
+    bodies: &[BodyAnnotation],
+    frame_rate: f64,
+) -> Vec<EpisodeAnnotation> {
+    let seconds = |f: usize| if frame_rate > 0.0 { f as f64 / frame_rate } else { 0.0 };
+    found
+        .iter()
+        .map(|c| {
+            let (symbols, label) = match c.leader.and_then(|l| bodies.get(l)) {
+                None => (Vec::new(), vocabulary::moving_bodies(&[], None)),
+                Some(body) => {
+                    let inside: Vec<(usize, usize, u32)> = cycles::occurrences(body)
+                        .into_iter()
+                        .filter(|r| r.0 + r.1 >= 2 * c.start && r.0 + r.1 < 2 * c.end)
+                        .collect();
+                    let labels: Vec<&str> = inside
+                        .iter()
+                        .filter_map(|r| {
+                            body.segments.iter().find(|g| g.start == r.0).and_then(|g| g.label.as_deref())
+                        })
+                        .collect();
+                    (inside.iter().map(|r| r.2).collect(), vocabulary::strokes_phrase(&body.name, &labels))
+                }
+            };
+            EpisodeAnnotation {
+                id: c.id,
+                start: c.start,
+                end: c.end,
+                start_time: seconds(c.start),
+                end_time: seconds(c.end),
+                symbols,
+                label,
+            }
+        })
+        .collect()
+}
+
+/// Stroke primitives ([`strokes`]) as symbols: one per direction the body turns (and one for holding
+/// still), ids in order of first appearance; the representative is the mean vector of its segments, the
+/// label the stroke's words.
+fn stroke_primitives(
+    st: &strokes::Strokes,
+    vectors: &[Vec<f64>],
+    words: &RotationLabeller,
+) -> primitives::Quantized {
+    let classes: Vec<Option<bool>> = st.direction.clone();
+    let mut ids: Vec<Option<bool>> = Vec::new();
+    let symbols: Vec<u32> = classes
+        .iter()
+        .map(|c| match ids.iter().position(|x| x == c) {
+            Some(i) => i as u32,
+            None => {
+                ids.push(*c);
+                (ids.len() - 1) as u32
+            }
+        })
+        .collect();
+    let primitives = ids
+        .iter()
+        .enumerate()
+        .map(|(sym, c)| {
+            let members: Vec<&Vec<f64>> =
+                vectors.iter().zip(&symbols).filter(|(_, s)| **s == sym as u32).map(|(v, _)| v).collect();
+            let axis = c.map(|up| if up { st.axis } else { st.axis.map(|a| -a) });
+            primitives::Primitive {
+                symbol: sym as u32,
+                label: words.stroke(axis),
+                center: mean_vector(&members),
+                count: members.len(),
+            }
+        })
+        .collect();
+    primitives::Quantized { symbols, primitives }
+}
+
+/// Primitives by the words of their label without the tempo (a translating body: `walks forward`,
+/// `stands`), ids in order of first appearance.
+fn by_words(vectors: &[Vec<f64>], dims: &[&str], labeller: &dyn Labeller) -> primitives::Quantized {
+    let mut classes: Vec<String> = Vec::new();
+    let symbols: Vec<u32> = vectors
+        .iter()
+        .map(|v| {
+            let label = labeller.label(dims, v);
+            let class = vocabulary::without_tempo(&label).to_string();
+            match classes.iter().position(|c| *c == class) {
+                Some(i) => i as u32,
+                None => {
+                    classes.push(class);
+                    (classes.len() - 1) as u32
+                }
+            }
+        })
+        .collect();
+    let primitives = classes
+        .into_iter()
+        .enumerate()
+        .map(|(sym, label)| {
+            let members: Vec<&Vec<f64>> =
+                vectors.iter().zip(&symbols).filter(|(_, s)| **s == sym as u32).map(|(v, _)| v).collect();
+            primitives::Primitive {
+                symbol: sym as u32,
+                label,
+                center: mean_vector(&members),
+                count: members.len(),
+            }
+        })
+        .collect();
+    primitives::Quantized { symbols, primitives }
+}
+
+fn mean_vector(members: &[&Vec<f64>]) -> Vec<f64> {
+    let dim = members.first().map_or(0, |v| v.len());
+    let n = members.len().max(1) as f64;
+    (0..dim).map(|j| members.iter().map(|v| v[j]).sum::<f64>() / n).collect()
 }
 
 /// A quantizer with its steps matched to the vector's dimension: a single uniform step serves every

@@ -68,7 +68,8 @@ pub struct Settings {
     pub min_len: Option<usize>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_len: Option<usize>,
-    /// How primitives were made: "uniform" (with `quant_step`) or "codebook" (with `codebook`).
+    /// How primitives were made: "strokes" (the default: each body's turns along its main axis, see the
+    /// README), "uniform" (with `quant_step`) or "codebook" (with `codebook`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub primitives: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -188,10 +189,13 @@ pub struct ActivityAnnotation {
     pub episodes: Vec<u32>,
 }
 
-/// An episode: a run of consecutive segments (or intervals) that Voting Experts cut out.
+/// An episode: a run of consecutive segments (or intervals). A body's episodes are cut by Voting Experts
+/// over its primitive occurrences; the whole body's (by default, `--whole-body cycles`) are cycles of each
+/// activity's leading body: one stride, one jumping jack.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct EpisodeAnnotation {
-    /// Shared by every repeat of the same symbol string.
+    /// A body's episode: shared by every repeat of the same symbol string. A whole-body cycle: shared by
+    /// the cycles in which the three bodies leading their activity make the same strokes.
     pub id: u32,
     /// First and one-past-last frame.
     pub start: usize,

@@ -304,7 +304,8 @@ pub struct AnalysisArgs {
     /// one value serves all (positive numbers).
     #[arg(long, value_delimiter = ',', value_parser = positive, allow_negative_numbers = true)]
     pub quant_step: Option<Vec<f64>>,
-    /// A k-means codebook of K primitives per body (at least 1; default 8 with --episodes).
+    /// A k-means codebook of K primitives per body (at least 1) instead of the default strokes (each
+    /// body's turns along its main axis; see the README's vocabulary).
     #[arg(long, value_name = "K", value_parser = at_least_1, allow_negative_numbers = true)]
     pub codebook: Option<usize>,
     /// Voting Experts window, 2 to 32 (default: chosen from 4 to 7 by minimum description length).
@@ -313,8 +314,9 @@ pub struct AnalysisArgs {
     /// Voting Experts vote threshold (default: chosen by minimum description length).
     #[arg(long, allow_negative_numbers = true)]
     pub threshold: Option<usize>,
-    /// Whole-body episodes: `consensus` (cuts at least a quarter of the bodies' own episodes agree on,
-    /// within 0.1 s; the default) or `tuples` (Voting Experts over the whole-body symbol sequence).
+    /// Whole-body episodes: `cycles` (the default: one cycle of each activity's leading body per episode,
+    /// repeats sharing an id), `consensus` (cuts at least a quarter of the bodies' own episodes agree on,
+    /// within 0.1 s) or `tuples` (Voting Experts over the whole-body symbol sequence).
     #[arg(long, value_name = "HOW")]
     pub whole_body: Option<String>,
     /// Frames per second of a CSV/NPY signal (a positive number; default 1: times are sample indices).

@@ -157,7 +157,7 @@ impl AnalysisArgs {
         let whole_body = match self.whole_body.as_deref() {
             None => WholeBodyEpisodes::default(),
             Some(name) => WholeBodyEpisodes::parse(name)
-                .map_err(|_| usage(format!("--whole-body {name}: expected consensus or tuples")))?,
+                .map_err(|_| usage(format!("--whole-body {name}: expected cycles, consensus or tuples")))?,
         };
         let asked = !given.is_empty() || self.model.is_some() || self.episodes || self.bodies.is_some();
         if !asked && !required {
@@ -193,7 +193,8 @@ impl AnalysisArgs {
         let primitives = if self.episodes || self.quant_step.is_some() || self.codebook.is_some() {
             Some(match (&self.quant_step, self.codebook) {
                 (Some(steps), _) => Quantizer::Uniform { steps: steps.clone() },
-                (None, k) => Quantizer::Codebook { k: k.unwrap_or(DEFAULT_CODEBOOK), seed: 1 },
+                (None, Some(k)) => Quantizer::Codebook { k, seed: 1 },
+                (None, None) => Quantizer::Strokes,
             })
         } else {
             None
@@ -279,5 +280,3 @@ pub const PRESETS: &[Preset] = &[("plug-in-gait", MarkerSet::plug_in_gait)];
 
 /// The L∞ bound used when no solver is named: 2 cm of root-summed-square error per marker and segment.
 pub const DEFAULT_LINF: f64 = 0.02;
-/// Codebook size when `--episodes` is asked without a quantizer.
-pub const DEFAULT_CODEBOOK: usize = 8;

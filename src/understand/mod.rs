@@ -4,6 +4,9 @@
 //!   dimension, or a k-means codebook), a readable label per symbol, and the whole-body sequence.
 //! - [`episodes`](mod@episodes): Voting Experts (Cohen & Adams, IDA 2001) and its bidirectional / bootstrapped variants,
 //!   cutting a symbol sequence into recurring episodes.
+//! - [`strokes`]: the default quantization: a body's segments as strokes along its main axis, so that a
+//!   repeated movement gets the same primitive string.
+//! - [`cycles`]: whole-body episodes as cycles of each activity's leading body, ids shared by repeats.
 //! - [`activities`]: the level above episodes: stretches of the take where the same movements recur,
 //!   cut where behaviour changes (an exact penalised partition of per-window segment statistics), with
 //!   recurring activities sharing an id.
@@ -16,8 +19,10 @@
 //! formats (`read`, `write`), and the command line.
 
 pub mod activities;
+pub mod cycles;
 pub mod episodes;
 pub mod primitives;
+pub mod strokes;
 pub mod text;
 pub mod vocabulary;
 

@@ -48,6 +48,10 @@ pub enum Quantizer {
         /// One step per dimension.
         steps: Vec<f64>,
     },
+    /// Strokes along each body's main axis (`strokes`; the default), which needs the body's rotation
+    /// path and is applied by the analysis. Given bare vectors (a model without one), it is the
+    /// codebook of [`STROKES_FALLBACK_K`] centroids.
+    Strokes,
     /// A k-means codebook of `k` centroids on standardised dimensions.
     Codebook {
         /// Number of centroids (at most the number of distinct vectors is used).
@@ -56,6 +60,9 @@ pub enum Quantizer {
         seed: u64,
     },
 }
+
+/// The codebook size that [`Quantizer::Strokes`] falls back to on bare vectors.
+pub const STROKES_FALLBACK_K: usize = 8;
 
 /// Vectors quantized: one symbol per vector, and the primitives.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -140,6 +147,7 @@ pub fn quantize(
     let (symbols, centers) = match quantizer {
         Quantizer::Uniform { steps } => uniform(vectors, steps, dim)?,
         Quantizer::Codebook { k, seed } => kmeans(vectors, *k, *seed, dim)?,
+        Quantizer::Strokes => kmeans(vectors, STROKES_FALLBACK_K, 1, dim)?,
     };
     let mut counts = vec![0usize; centers.len()];
     for &s in &symbols {

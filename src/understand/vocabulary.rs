@@ -206,6 +206,54 @@ impl RotationLabeller {
     }
 }
 
+impl RotationLabeller {
+    /// The label of a stroke primitive (`strokes`): the body turning along `axis` (unit, in the sense of
+    /// the turn), or holding still (`None`): `LeftUpLeg swings forward`, `Hips turns left`.
+    pub fn stroke(&self, axis: Option<[f64; 3]>) -> String {
+        match axis.filter(|a| norm(*a) > 0.0) {
+            None => body_phrase(&self.body, HOLDS),
+            Some(a) => {
+                let (verb, way) = self.motion(scale(a, 1.0 / norm(a)));
+                body_phrase(&self.body, &format!("{verb} {way}"))
+            }
+        }
+    }
+}
+
+/// One body's strokes in order as one phrase: `LeftUpLeg swings forward then back`, `Spine swings left
+/// then turns right`, at most [`MAX_LABEL`] characters. `labels` are the strokes' own labels
+/// (`<body> <verb> <direction>`); an empty list is `holds still`.
+pub fn strokes_phrase(body: &str, labels: &[&str]) -> String {
+    let mut out = String::new();
+    let mut last_verb = "";
+    for label in labels {
+        let rest = label.strip_prefix(body).map(str::trim_start).unwrap_or(label);
+        let (verb, way) = rest.split_once(' ').unwrap_or((rest, ""));
+        if out.is_empty() {
+            out = body_phrase(body, rest);
+        } else if verb == last_verb {
+            out.push_str(&format!(" then {way}"));
+        } else {
+            out.push_str(&format!(" then {rest}"));
+        }
+        last_verb = verb;
+    }
+    if out.is_empty() {
+        return body_phrase(body, HOLDS);
+    }
+    fit(&out, MAX_LABEL)
+}
+
+/// A label without its tempo (`, speeding up`, `, slowing`, ` steadily`): the class of motion it names.
+pub fn without_tempo(label: &str) -> &str {
+    for tail in [", speeding up", ", slowing", " steadily"] {
+        if let Some(head) = label.strip_suffix(tail) {
+            return head;
+        }
+    }
+    label
+}
+
 impl Labeller for RotationLabeller {
     fn label(&self, names: &[&str], values: &[f64]) -> String {
         let get = |name: &str| names.iter().position(|&n| n == name).and_then(|i| values.get(i)).copied();
@@ -446,6 +494,23 @@ mod tests {
         // Facing -X (left is +Z): a forward velocity is along -X.
         let l = TranslationLabeller { body: "root".into(), frame_rate: 100.0, left: Some(left) };
         assert_eq!(l.label(&["v_x", "v_y", "v_z"], &[-0.012, 0.0, 0.0]), "root walks forward");
+    }
+
+    #[test]
+    fn strokes_read_as_one_phrase() {
+        assert_eq!(
+            strokes_phrase("LeftUpLeg", &["LeftUpLeg swings forward", "LeftUpLeg swings back"]),
+            "LeftUpLeg swings forward then back"
+        );
+        assert_eq!(
+            strokes_phrase("Spine", &["Spine swings left", "Spine turns right"]),
+            "Spine swings left then turns right"
+        );
+        assert_eq!(strokes_phrase("Neck", &[]), "Neck holds still");
+        let many = vec!["Hips turns left"; 40];
+        assert!(strokes_phrase("Hips", &many).chars().count() <= MAX_LABEL);
+        assert_eq!(without_tempo("Hips walks forward, slowing"), "Hips walks forward");
+        assert_eq!(without_tempo("Spine turns left steadily"), "Spine turns left");
     }
 
     #[test]
