@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Real Blender on mocapseg's own output: builds examples/blender_expect.rs (release), writes an annotated
 # GLB (and the same take as .usda) with its EXPECT JSON for a BVH and a C3D sample shipped in samples/,
-# and imports them into Blender (bpy, .venv-blender from `scripts/setup.sh --blender`) with
-# scripts/test_blender.py, which checks the scene rate (the BVH is 120.0048 Hz: fps 120), bone count,
+# builds the extension zip (scripts/build_blender_extension.sh), and has scripts/test_blender.py --extension
+# install and enable that zip in Blender (bpy, .venv-blender from `scripts/setup.sh --blender`; a temporary
+# user directory) and import every file through the installed add-on's operator, as a user would. It checks the scene rate (the BVH is 120.0048 Hz: fps 120), bone count,
 # actions, timeline markers (activities, events, episodes as an option), pose markers (segment boundaries
 # on each body's action), activity and episode strips and world positions against the EXPECT files.
 # Prints test_blender.py's report and a last line with the check's total time; exits non-zero on failure.
@@ -23,6 +24,7 @@ else
   trap 'rm -rf "$out"' EXIT
 fi
 cargo build --release --quiet --example blender_expect
+zip=$(bash scripts/build_blender_extension.sh "$out/extension")
 pairs=()
 for input in samples/xia_angry_13_000.bvh samples/c3dorg-s03_gait-pig.c3d; do
   stem=$(basename "${input%.*}")
@@ -31,7 +33,7 @@ for input in samples/xia_angry_13_000.bvh samples/c3dorg-s03_gait-pig.c3d; do
   pairs+=("$out/$stem.glb" "$out/$stem.expect.json" "$out/$stem.usda" "$out/$stem.expect.json")
 done
 status=0
-"$py" scripts/test_blender.py --quiet "${pairs[@]}" || status=$?
-printf 'check_blender: %s in %d s (build, 2 takes as GLB and USD, Blender imports and checks)\n' \
+"$py" scripts/test_blender.py --quiet --extension "$zip" "${pairs[@]}" || status=$?
+printf 'check_blender: %s in %d s (build, extension zip installed, 2 takes as GLB and USD imported through its operator and checked)\n' \
   "$([ "$status" = 0 ] && echo OK || echo FAILED)" "$((SECONDS - start))"
 exit "$status"

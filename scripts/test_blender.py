@@ -8,6 +8,13 @@ Usage (exit status 0 only if every check passed; the last line is a one-line sum
       builds scripts/blender/make_fixtures.py's fixtures in a temporary directory and tests them, then also
       the add-on operator (register, File > Import operator, unregister) and the extension (manifest
       validated, built and installed into a throw-away Blender user directory, its operator run).
+  .venv-blender/bin/python scripts/test_blender.py --extension ZIP FILE.glb|FILE.usda EXPECT.json [... ...]
+      the add-on as users install it: ZIP (the extension as scripts/build_blender_extension.sh builds it) is
+      installed and enabled with bpy.ops.extensions.package_install_files into a temporary Blender user
+      directory (extensions repository user_default), and every file is imported through its operator
+      (bpy.ops.import_scene.mocapseg_gltf, what File > Import > mocapseg glTF runs); the script's helpers
+      come from the installed package (bl_ext.user_default.mocapseg_import), not from the source tree. The
+      zip must hold nothing the manifest's [build] paths_exclude_pattern excludes.
   Options: --heuristics BLENDER,TEMPERANCE,FORTUNE  bone heuristics to import with (default: all three; the
            world positions must not depend on it).  --quiet  only failures and the summary.
 
@@ -72,11 +79,36 @@ import tempfile
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "blender"))
+
+
+def _extension_zip(argv):
+    """The --extension ZIP argument, read before bpy is imported (argparse reads it again in main)."""
+    for i, a in enumerate(argv):
+        if a == "--extension" and i + 1 < len(argv):
+            return argv[i + 1]
+        if a.startswith("--extension="):
+            return a.split("=", 1)[1]
+    return None
+
+
+EXTENSION_ZIP = _extension_zip(sys.argv[1:])
+if EXTENSION_ZIP is None:
+    sys.path.insert(0, os.path.join(HERE, "blender"))
+else:
+    # Blender reads its user directory once, when bpy is imported: a throw-away one, so that nothing is
+    # installed for the user (removed at exit).
+    import atexit
+
+    USER_DIR = tempfile.mkdtemp(prefix="mocapseg-blender-user-")
+    atexit.register(shutil.rmtree, USER_DIR, ignore_errors=True)
+    os.environ["BLENDER_USER_RESOURCES"] = USER_DIR
 
 import bpy  # noqa: E402
 
-import mocapseg_import  # noqa: E402
+if EXTENSION_ZIP is None:
+    import mocapseg_import  # noqa: E402
+else:
+    mocapseg_import = None  # the installed extension's module, set by install_extension()
 
 SUFFIX = re.compile(r"\.\d{3}$")
 
@@ -170,10 +202,79 @@ def check_pose_markers(expect, r, c, tag):
     c.check(not stray, "%s: segment boundaries on the scene timeline: %s" % (tag, stray[:5]))
 
 
+def excluded(path, patterns):
+    """Whether a zip member matches one of the manifest's paths_exclude_pattern entries (gitignore style, the
+    forms the manifest uses: "dir/" matches a directory anywhere, a leading "/" anchors at the root, a
+    pattern without "/" matches a name anywhere)."""
+    import fnmatch
+
+    parts = path.split("/")
+    for p in patterns:
+        if p.endswith("/"):
+            if any(fnmatch.fnmatch(d, p[:-1]) for d in parts[:-1]):
+                return True
+        elif p.startswith("/"):
+            if fnmatch.fnmatch(parts[0], p[1:]):
+                return True
+        elif any(fnmatch.fnmatch(d, p) for d in parts):
+            return True
+    return False
+
+
+def install_extension(zip_path, c):
+    """Installs and enables the extension zip as Preferences > Get Extensions > Install from Disk does, into
+    the temporary user directory; returns the installed add-on's module (None if the install failed)."""
+    import importlib
+    import tomllib
+    import zipfile
+
+    with open(os.path.join(HERE, "blender", "blender_manifest.toml"), "rb") as fh:
+        manifest = tomllib.load(fh)
+    patterns = manifest.get("build", {}).get("paths_exclude_pattern", [])
+    with zipfile.ZipFile(zip_path) as z:
+        names = z.namelist()
+    c.check("blender_manifest.toml" in names and "__init__.py" in names and "mocapseg_import.py" in names,
+            "extension: %s lacks the manifest, __init__.py or mocapseg_import.py: %s" % (zip_path, names))
+    bad = [n for n in names if excluded(n, patterns)]
+    c.check(not bad, "extension: %s holds files the manifest excludes (%s): %s" % (zip_path, patterns, bad))
+    r = bpy.ops.extensions.package_install_files(filepath=os.path.abspath(zip_path), repo="user_default",
+                                                 enable_on_install=True)
+    if not c.check(r == {"FINISHED"}, "extension: package_install_files(%s) returned %s" % (zip_path, r)):
+        return None
+    if not c.check(hasattr(bpy.types, "IMPORT_SCENE_OT_mocapseg_gltf"),
+                   "extension: installed and enabled, but its operator is not registered"):
+        return None
+    module = importlib.import_module("bl_ext.user_default.%s.mocapseg_import" % manifest["id"])
+    c.check(os.path.realpath(module.__file__).startswith(os.path.realpath(USER_DIR)),
+            "extension: the add-on runs from %s, not from the installed copy" % module.__file__)
+    return module
+
+
+def reset_scene():
+    """An empty scene. With the extension installed, reading the factory settings would also reset the
+    preferences, and so disable it: the empty home file (factory startup: the user directory is empty)."""
+    if EXTENSION_ZIP is None:
+        bpy.ops.wm.read_factory_settings(use_empty=True)
+    else:
+        bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def import_file(path, **options):
+    """Imports with the annotation: import_annotated() from the source tree, or, with --extension, the
+    installed extension's operator (the dict its last run made: mocapseg_import.last_import)."""
+    if EXTENSION_ZIP is None:
+        return mocapseg_import.import_annotated(path, **options)
+    mocapseg_import.last_import = None
+    res = bpy.ops.import_scene.mocapseg_gltf(filepath=os.path.abspath(path), **options)
+    if res != {"FINISHED"} or mocapseg_import.last_import is None:
+        raise RuntimeError("import_scene.mocapseg_gltf(%s) returned %s" % (path, res))
+    return mocapseg_import.last_import
+
+
 def check_usd_file(usda, expect, c, tag, episode_markers):
     """A .usda through bpy.ops.wm.usd_import and the script: what USD carries (see the module doc)."""
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    r = mocapseg_import.import_annotated(usda, episode_markers=episode_markers)
+    reset_scene()
+    r = import_file(usda, episode_markers=episode_markers)
     scene = bpy.context.scene
     for w in r["warnings"]:
         print("%s: warning: %s" % (tag, w))
@@ -193,9 +294,9 @@ def check_usd_file(usda, expect, c, tag, episode_markers):
 
 
 def check_file(glb, expect, heuristic, c, tag):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
+    reset_scene()
     episode_markers = heuristic == "BLENDER"
-    r = mocapseg_import.import_annotated(glb, bone_heuristic=heuristic, episode_markers=episode_markers)
+    r = import_file(glb, bone_heuristic=heuristic, episode_markers=episode_markers)
     scene = bpy.context.scene
     tol = expect.get("tolerance_m", 1e-4)
     for w in r["warnings"]:
@@ -411,15 +512,18 @@ def check_extension(glb, c):
 
 
 def main():
+    global mocapseg_import
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("pairs", nargs="*", help="FILE.glb EXPECT.json ...")
     ap.add_argument("--fixtures", action="store_true")
-    ap.add_argument("--heuristics", default=",".join(mocapseg_import.HEURISTICS))
+    ap.add_argument("--extension", metavar="ZIP", help="install ZIP and import through its operator")
+    ap.add_argument("--heuristics", help="default: all of mocapseg_import.HEURISTICS")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args()
+    if args.extension and (args.fixtures or not args.pairs):
+        ap.error("--extension takes FILE EXPECT pairs, not --fixtures (which tests the source tree's add-on)")
     if len(args.pairs) % 2:
         ap.error("arguments must be FILE.glb EXPECT.json pairs")
-    heuristics = [h.strip().upper() for h in args.heuristics.split(",") if h.strip()]
     pairs = list(zip(args.pairs[0::2], args.pairs[1::2]))
     tmp = None
     if args.fixtures or not pairs:
@@ -430,6 +534,16 @@ def main():
 
     c = Checker(args.quiet)
     t_all = time.perf_counter()
+    if EXTENSION_ZIP is not None:
+        try:
+            mocapseg_import = install_extension(EXTENSION_ZIP, c)
+        except Exception as e:  # a broken zip is a failed check with its message, not a traceback
+            c.check(False, "extension: %s: %s" % (EXTENSION_ZIP, e))
+        if mocapseg_import is None:
+            print("test_blender: FAILED (%d): the extension did not install" % len(c.failures))
+            return 1
+    heuristics = [h.strip().upper() for h in (args.heuristics or ",".join(mocapseg_import.HEURISTICS)).split(",")
+                  if h.strip()]
     timings = []
     check_units(c)
     try:

@@ -704,6 +704,11 @@ except ImportError:  # pragma: no cover - bpy always has it
     ImportHelper = object
 
 
+# The dict import_annotated returned on the operator's last successful run (None before): an operator
+# returns only its status, and scripts (scripts/test_blender.py --extension) want what was made.
+last_import = None
+
+
 class IMPORT_SCENE_OT_mocapseg_gltf(bpy.types.Operator, ImportHelper):
     """Import a mocapseg glTF/GLB with its frame rate, segment and event markers and episode strips"""
 
@@ -731,6 +736,8 @@ class IMPORT_SCENE_OT_mocapseg_gltf(bpy.types.Operator, ImportHelper):
         except MocapsegImportError as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
+        global last_import
+        last_import = r
         for w in r["warnings"]:
             self.report({"WARNING"}, w)
         self.report({"INFO"}, "mocapseg: %g Hz, %d actions, %d markers, %d episode strips"
