@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs, pinned and project-local, every tool the checks need that cargo does not bring:
-#   .venv/           Python 3.11 with usd-core, pygltflib, trimesh, ezc3d, c3d (py-c3d), ruptures, numpy
+#   .venv/           Python 3.11 with usd-core, pygltflib, trimesh, ezc3d, c3d (py-c3d), ruptures, numpy, maturin
+#                    and pytest (the Python package), dask (its shard example: scripts/requirements-dask.txt)
 #   .venv-blender/   Python 3.11 with bpy (real Blender as a module; ~1 GB, only with --blender)
 #   node_modules/    the Khronos glTF-Validator (npm gltf-validator); three, esbuild, playwright-core (report)
 #   Debian packages  chromium and librsvg2-bin (rsvg-convert) for the report test, when missing (apt-get)
@@ -17,7 +18,7 @@ PY=${PYTHON:-python3}
 want_blender=0
 for a in "$@"; do [ "$a" = "--blender" ] && want_blender=1; done
 
-stamp() { sha256sum "$1" | cut -c1-16; }
+stamp() { cat "$@" | sha256sum | cut -c1-16; }
 # install VENV REQUIREMENTS: fills the wheelhouse (a no-op when every pinned wheel is there), then installs
 # from it alone.
 install() {
@@ -25,12 +26,13 @@ install() {
   "$1/bin/pip" install --quiet --no-index --find-links "$wheels" -r "$2"
 }
 
-if [ ! -f .venv/.stamp ] || [ "$(cat .venv/.stamp)" != "$(stamp scripts/requirements.txt)" ]; then
-  echo "setup: creating .venv from scripts/requirements.txt" >&2
+venv_lists=(scripts/requirements.txt scripts/requirements-dask.txt)
+if [ ! -f .venv/.stamp ] || [ "$(cat .venv/.stamp)" != "$(stamp "${venv_lists[@]}")" ]; then
+  echo "setup: creating .venv from ${venv_lists[*]}" >&2
   rm -rf .venv
   "$PY" -m venv .venv
-  install .venv scripts/requirements.txt
-  stamp scripts/requirements.txt > .venv/.stamp
+  for list in "${venv_lists[@]}"; do install .venv "$list"; done
+  stamp "${venv_lists[@]}" > .venv/.stamp
 fi
 
 if [ ! -f node_modules/.stamp ] || [ "$(cat node_modules/.stamp)" != "$(stamp package-lock.json)" ]; then

@@ -5,7 +5,9 @@
 #   3. cargo test (unit, whole-file, malformed corpora, round trips, oracle comparisons)
 #   4. the corpus checks: every real file converted and validated (scripts/check_corpus.sh)
 #   5. the report page in headless Chromium and the SVG timeline in librsvg (scripts/check_report.sh)
-#   6. real Blender (bpy 5.0.1) importing annotated exports (scripts/check_blender.sh)
+#   6. the Python package: wheel built by maturin, installed into .venv, pytest (scripts/check_python.sh)
+#   7. real Blender (bpy 5.0.1): the extension zip built, installed and enabled, annotated exports imported
+#      through its operator (scripts/check_blender.sh)
 # Exits non-zero at the first failing stage; the last line counts the stages.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -40,6 +42,9 @@ bash scripts/check_corpus.sh; ok
 
 stage "report page in Chromium, SVG timeline in librsvg"
 bash scripts/check_report.sh; ok
+
+stage "Python package (maturin wheel, pytest)"
+bash scripts/check_python.sh; ok
 
 stage "real Blender"
 bash scripts/check_blender.sh; ok
