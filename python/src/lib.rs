@@ -26,6 +26,8 @@ use cli::{AnalysisArgs, Cli, Command, InputArgs};
 struct Take {
     take: mocapseg::Take,
     path: PathBuf,
+    /// The reading flags it was read with: a pickled Take is read again from `path` with them.
+    flags: Vec<String>,
     positions: OnceLock<Py<PyAny>>,
     valid: OnceLock<Py<PyAny>>,
     residuals: OnceLock<Py<PyAny>>,
@@ -38,10 +40,11 @@ struct Take {
 }
 
 impl Take {
-    fn new(take: mocapseg::Take, path: PathBuf) -> Self {
+    fn new(take: mocapseg::Take, path: PathBuf, flags: Vec<String>) -> Self {
         Take {
             take,
             path,
+            flags,
             positions: OnceLock::new(),
             valid: OnceLock::new(),
             residuals: OnceLock::new(),
@@ -54,6 +57,9 @@ impl Take {
         }
     }
 }
+
+/// What `Take.__reduce__` gives pickle: the function and its arguments (path, reading flags).
+type Reduced = (Py<PyAny>, (PathBuf, Vec<String>));
 
 /// A numpy array of `shape` over a new bytearray that `fill` writes (`dtype` a numpy type string, little
 /// endian): one copy from the Take, none on the numpy side.
@@ -276,6 +282,13 @@ impl Take {
         .map(Some)
     }
 
+    /// Pickling (multiprocessing, Dask, Ray): the path and reading flags, read again where it is unpickled
+    /// (the file must be there too).
+    fn __reduce__(&self, py: Python<'_>) -> PyResult<Reduced> {
+        let read = py.import("mocapseg._native")?.getattr("read")?.unbind();
+        Ok((read, (self.path.clone(), self.flags.clone())))
+    }
+
     fn __repr__(&self) -> String {
         let t = &self.take;
         let what = match (&t.skeleton, &t.markers) {
@@ -384,12 +397,12 @@ fn _options(command: &str) -> PyResult<Vec<(String, String)>> {
 fn read(py: Python<'_>, path: PathBuf, flags: Vec<String>) -> PyResult<Take> {
     let run = || -> anyhow::Result<mocapseg::Take> {
         let mut args = vec!["inspect".to_string(), path_arg(&path)];
-        args.extend(flags);
+        args.extend(flags.iter().cloned());
         let Command::Inspect(a) = parse(args)? else { unreachable!("parsed as inspect") };
         load(&a.input, &path)
     };
     match py.detach(run) {
-        Ok(take) => Ok(Take::new(take, path)),
+        Ok(take) => Ok(Take::new(take, path, flags)),
         Err(e) => Err(to_pyerr(py, &e)),
     }
 }

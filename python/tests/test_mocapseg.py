@@ -231,6 +231,16 @@ def test_read_options_are_the_clis():
     assert cm.source["metres_per_unit"] == 0.01 and cm.source["unit_origin"] == "option"
 
 
+def test_a_take_pickles_as_its_path_and_reading_options():
+    import pickle
+
+    take = mocapseg.read(BVH, fps=60.0, scale=2.0)
+    back = pickle.loads(pickle.dumps(take))
+    assert isinstance(back, mocapseg.Take) and back.rate == take.rate and back.frames == take.frames
+    np.testing.assert_array_equal(back.rotations, take.rotations)
+    np.testing.assert_array_equal(back.offsets, take.offsets)
+
+
 # ---------------------------------------------------------------------------------------------------------
 # segment() and convert() against the command line.
 
