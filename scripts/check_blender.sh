@@ -3,9 +3,10 @@
 # GLB (and the same take as .usda) with its EXPECT JSON for a BVH and a C3D sample shipped in samples/,
 # builds the extension zip (scripts/build_blender_extension.sh), and has scripts/test_blender.py --extension
 # install and enable that zip in Blender (bpy, .venv-blender from `scripts/setup.sh --blender`; a temporary
-# user directory) and import every file through the installed add-on's operator, as a user would. It checks the scene rate (the BVH is 120.0048 Hz: fps 120), bone count,
-# actions, timeline markers (activities, events, episodes as an option), pose markers (segment boundaries
-# on each body's action), activity and episode strips and world positions against the EXPECT files.
+# user directory) and import every file through the installed add-on's operator, as a user would. It
+# checks the scene rate (the BVH is 120.0048 Hz: fps 120), bone count, actions, timeline markers
+# (activities, events, episodes as an option), pose markers (segment boundaries on each body's action),
+# activity and episode strips and world positions against the EXPECT files.
 # Prints test_blender.py's report and a last line with the check's total time; exits non-zero on failure.
 #   usage: scripts/check_blender.sh [OUT_DIR]   (default: a temporary directory, removed afterwards)
 set -euo pipefail
