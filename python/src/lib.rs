@@ -18,7 +18,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyByteArray, PyDict, PyList, PyTuple};
 
-use cli::{AnalysisArgs, Cli, Command, InputArgs};
+use cli::{Cli, Command, InputArgs};
 
 /// A capture read into mocapseg's model: lengths in metres, +Y up, frame `f` at `f / rate` seconds.
 /// The arrays are made on first use and kept.
@@ -480,7 +480,7 @@ fn segment(py: Python<'_>, src: &Bound<'_, PyAny>, flags: Vec<String>) -> PyResu
         if matches!(src, Source::Path(_)) {
             a.read.check()?;
         }
-        let options = options(&a.analysis, true)?.ok_or_else(|| anyhow::anyhow!("no analysis asked"))?;
+        let options = a.analysis.options(true)?.ok_or_else(|| anyhow::anyhow!("no analysis asked"))?;
         let mut warnings = Vec::new();
         let annotation = if matches!(src, Source::Path(_)) && is_signal(&path) {
             a.analysis.check_signal(&path)?;
@@ -526,7 +526,7 @@ fn convert(
         if matches!(src, Source::Path(_)) {
             a.read.check()?;
         }
-        let analysis = options(&a.analysis, false)?;
+        let analysis = a.analysis.options(false)?;
         mocapseg::write::check_not_input(&path, &dst)?;
         let take = take_of(&src, &a.read, &flags)?;
         a.analysis.check_format(&path, take.source.format)?;
@@ -550,10 +550,6 @@ fn convert(
         Ok(warnings)
     };
     py.detach(run).map_err(|e| to_pyerr(py, &e))
-}
-
-fn options(a: &AnalysisArgs, required: bool) -> anyhow::Result<Option<mocapseg::analysis::Options>> {
-    a.options(required)
 }
 
 fn is_signal(p: &Path) -> bool {
