@@ -1,6 +1,7 @@
 """Type stubs of mocapseg (see the module docstring of mocapseg/__init__.py)."""
 
 import os
+import pathlib
 from typing import Any, Dict, Iterable, List, Literal, Optional, Sequence, Union
 
 import numpy as np
@@ -19,7 +20,7 @@ class Take:
     """A capture read into mocapseg's model: metres, +Y up, frame f at f / rate seconds."""
 
     @property
-    def path(self) -> str: ...
+    def path(self) -> pathlib.Path: ...
     @property
     def format(self) -> Literal["bvh", "c3d", "trc", "acclaim"]: ...
     @property

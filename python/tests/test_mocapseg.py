@@ -187,6 +187,7 @@ def bvh_text_model(path):
 
 def test_read_bvh_against_its_text():
     take = mocapseg.read(BVH)
+    assert str(take.path) == BVH and "31 joints" in repr(take)
     names, offsets, frames, frame_time = bvh_text_model(BVH)
     assert take.format == "bvh" and take.joint_names == names
     assert take.frames == frames and abs(take.rate - 1.0 / frame_time) < 1e-9 * take.rate
