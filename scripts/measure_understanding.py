@@ -10,6 +10,8 @@ about real captures. Prints tables and one summary line with three figures:
    episode ids. Whole-body episodes are cycles (one stride, one kick) by default, so most of their
    boundaries are inside a clip and precision is not what they are for: recall says whether the cuts are
    among them; activities (part 5) are the level scored by P/R/F against the cuts.
+3b. (held out) The same on the exercise sets of the two Fox-labelled CMU takes: cycles from the joint
+   channel that varies most in each labelled stretch longer than 4 s; that joint's body and its mirror.
 2b. Whole-body episodes on every BVH take longer than 10 s: how many, their median length, and the share of
    them whose id recurs.
 3. Repetition (walking takes): gait cycles from the hip flexion angle (its peaks, one per cycle); the
@@ -533,6 +535,82 @@ def repetition(extra):
     return s, r, c
 
 
+def periodic_peaks(x, rate, lo_s, hi_s):
+    """Peaks of a smoothed signal, one per period (the autocorrelation's highest peak between lo_s and
+    hi_s seconds), at least 0.7 periods apart; None with fewer than four."""
+    x = smooth(x - x.mean(), max(1, int(0.05 * rate)))
+    n = len(x)
+    lo, hi = int(lo_s * rate), min(int(hi_s * rate), n // 2)
+    if hi <= lo:
+        return None
+    ac = np.array([np.dot(x[:-lag], x[lag:]) / (n - lag) for lag in range(lo, hi)])
+    period = lo + int(np.argmax(ac))
+    peaks = []
+    for i in np.argsort(-x):
+        if all(abs(i - p) >= 0.7 * period for p in peaks):
+            peaks.append(int(i))
+    peaks = sorted(p for p in peaks if 0 < p < n - 1)
+    return peaks if len(peaks) >= 4 else None
+
+
+def mirror(name):
+    for a, b in (("Left", "Right"), ("Right", "Left")):
+        if name.startswith(a):
+            return b + name[len(a):]
+    return None
+
+
+def repetition_held_out(extra):
+    """Repeated exercise cycles on the two Fox-labelled CMU takes (not used to choose the stroke rule):
+    in every labelled stretch longer than 4 s, the rotation channel that varies most (of a joint that is
+    a body) gives the cycles (periodic_peaks, 0.4-3 s); that joint's body and its mirror are scored."""
+    import measure_activities as ma
+
+    print()
+    print(f"3b. Repetition held out: exercise cycles in the labelled stretches of the Fox takes (segment --episodes {' '.join(extra)})")
+    print(f"{'take':8} {'stretch s':>12} {'cycles':>6} {'body':16} {'same':>5} {'shuffled':>8}")
+    rng = random.Random(1)
+    same_all, shuf_all = [], []
+    for name, trial, _ in ma.FOX:
+        path = os.path.join(DATA, "bvh", name)
+        _, ft, rows, ch = read_bvh(path)
+        rate = 1.0 / ft
+        doc = run_json(["segment", path, "--episodes", "--json"] + extra + feasible_bodies(path))
+        bodies = {b["name"]: b for b in doc["bodies"] if len(b["segments"]) >= 2}
+        data = np.array([[float(v) for v in r] for r in rows if len(r) == len(ch)])
+        bounds = [0] + ma.true_boundaries(trial) + [len(data)]
+        for a, b in zip(bounds, bounds[1:]):
+            if (b - a) / rate < 4.0:
+                continue
+            cols = [i for i, (j, c) in enumerate(ch) if j in bodies and c.lower().endswith("rotation")]
+            seg = np.unwrap(np.radians(data[a:b, cols]), axis=0)
+            k = int(np.argmax(seg.std(axis=0)))
+            joint = ch[cols[k]][0]
+            peaks = periodic_peaks(seg[:, k], rate, 0.4, 3.0)
+            if peaks is None:
+                print(f"{trial:8} {a / rate:5.1f}-{b / rate:5.1f}      -  no periodic channel")
+                continue
+            cyc = [a + p for p in peaks]
+            for bn in [joint, mirror(joint)]:
+                if bn not in bodies:
+                    continue
+                body = bodies[bn]
+                syms = [g["symbol"] for g in body["segments"]]
+                same = repeat_fraction(strings_per_cycle(body["segments"], syms, cyc))
+                shuf = []
+                for _ in range(100):
+                    s2 = syms[:]
+                    rng.shuffle(s2)
+                    shuf.append(repeat_fraction(strings_per_cycle(body["segments"], s2, cyc)))
+                same_all.append(same)
+                shuf_all.append(float(np.mean(shuf)))
+                print(f"{trial:8} {a / rate:5.1f}-{b / rate:5.1f} {len(cyc) - 1:6} {bn:16} {same:5.2f} {np.mean(shuf):8.2f}")
+    s_ = float(np.mean(same_all)) if same_all else 0.0
+    r_ = float(np.mean(shuf_all)) if shuf_all else 0.0
+    print(f"{'overall':8} {'':12} {'':6} {'':16} {s_:5.2f} {r_:8.2f}")
+    return s_, r_
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--extra-args", default="", help="extra arguments for the --episodes runs (parts 2, 3)")
@@ -545,6 +623,7 @@ def main():
         p, r, f, same, total = known_cuts(tmp, extra)
         ep_share, ep_multi, ep_total = episodes_repeat(extra)
         rs, rr, rc = repetition(extra)
+        hs, hr = repetition_held_out(extra)
         import measure_activities  # parts 4 and 5: activities against people and known cuts
 
         act_fig, act_cuts = measure_activities.run(tmp, extra)
@@ -553,7 +632,8 @@ def main():
           f"{gd:.2f} (chance {gdr:.2f}, x{gd / max(gdr, 1e-9):.1f}); known cuts whole-body "
           f"P {p:.2f} R {r:.2f} F {f:.2f}, repeats same ids {same}/{total}; whole-body episodes in a repeated id "
           f"{ep_share:.2f} ({ep_multi} of {ep_total} takes over 10 s with more than one); "
-          f"repeated cycles {rs:.2f} (shuffled {rr:.2f}, cyclic {rc:.2f})")
+          f"repeated cycles {rs:.2f} (shuffled {rr:.2f}, cyclic {rc:.2f}); held out, exercise cycles {hs:.2f} "
+          f"(shuffled {hr:.2f})")
     print("summary: " + measure_activities.summary(act_fig, act_cuts))
     return 0
 
