@@ -89,9 +89,9 @@ def _warn(lines):
 
 
 def read(path, **options):
-    """Reads a capture (.c3d, .bvh, .trc, .amc/.asf) into a :class:`Take`. Options: the CLI's reading flags
-    (``bvh_unit``, ``asf``, ``up``, ``scale``, ``fps``, ``ignore_residual``). The reader's warnings are in
-    ``take.warnings`` (and issued as :class:`MocapsegWarning`)."""
+    """Reads a capture (.c3d, .bvh, .trc, .amc/.asf, .glb/.gltf, .fbx) into a :class:`Take`. Options: the
+    CLI's reading flags (``bvh_unit``, ``asf``, ``up``, ``scale``, ``fps``, ``ignore_residual``, ``take``).
+    The reader's warnings are in ``take.warnings`` (and issued as :class:`MocapsegWarning`)."""
     take = _native.read(_os.fspath(path), _flags("inspect", "read", options))
     _warn("%s: %s" % (_os.fspath(path), w) for w in take.warnings)
     return take

@@ -68,6 +68,7 @@ def read(
     scale: Optional[float] = None,
     fps: Optional[float] = None,
     ignore_residual: bool = False,
+    take: Optional[str] = None,
 ) -> Take: ...
 def segment(
     take_or_path: Union[Take, PathLike],
@@ -97,6 +98,7 @@ def segment(
     scale: Optional[float] = None,
     fps: Optional[float] = None,
     ignore_residual: bool = False,
+    take: Optional[str] = None,
 ) -> Dict[str, Any]: ...
 def convert(
     src: Union[Take, PathLike],
@@ -127,5 +129,6 @@ def convert(
     scale: Optional[float] = None,
     fps: Optional[float] = None,
     ignore_residual: bool = False,
+    take: Optional[str] = None,
 ) -> None: ...
 def shard(paths: Iterable[PathLike], index: int, count: int) -> List[str]: ...
