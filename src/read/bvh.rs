@@ -1651,6 +1651,98 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// A whole motion row read by [`Parser::row`]: every value `str::parse`'s bits (as the mantissa and
+        /// power of ten it leaves, divided), whatever the separators, line endings and number forms (short
+        /// decimals, long ones, exponents); a row with a value too many or too few is an error naming the
+        /// count, and after a good row the parser stands at the next.
+        #[test]
+        fn motion_row_values_are_std_bits(
+            toks in proptest::collection::vec(
+                proptest::prop_oneof![
+                    "-?[0-9]{1,3}\\.[0-9]{1,6}",
+                    "-?[0-9]{1,7}",
+                    "-?[0-9]{0,12}\\.[0-9]{1,12}",
+                    "-?[0-9]\\.[0-9]{1,5}[eE][-+]?[0-9]{1,2}",
+                ],
+                1..90,
+            ),
+            seps in proptest::collection::vec(proptest::sample::select(vec![" ", "\t", "  ", " \t "]), 90),
+            lead in proptest::sample::select(vec!["", " ", "\t"]),
+            end in proptest::sample::select(vec!["\n", "\r\n", "\r", " \n", " \t\r\n"]),
+            last in proptest::bool::ANY,
+            expect_delta in proptest::sample::select(vec![0i32, 0, 0, -1, 1]),
+        ) {
+            let mut line = lead.to_string();
+            for (i, t) in toks.iter().enumerate() {
+                if i > 0 {
+                    line.push_str(seps[i]);
+                }
+                line.push_str(t);
+            }
+            let n = (toks.len() as i32 + expect_delta).max(1) as usize;
+            // The file's last row (no line end), or a row with another after it.
+            let next: &[u8] = if last { b"" } else { b"1 2 3\n" };
+            let text = if last { line } else { format!("{line}{end}1 2 3\n") };
+            let mut p = Parser::new(Path::new("t.bvh"), text.as_bytes());
+            let (mut row, mut pows) = (vec![0.0; n], vec![0u8; n]);
+            let r = p.row(&mut row, &mut pows, 0, 2);
+            if n != toks.len() {
+                let e = r.expect_err("a row with the wrong count is refused").to_string();
+                proptest::prop_assert!(e.contains(&format!("expected {n}")), "{}", e);
+            } else {
+                r.expect("the row reads");
+                for (k, t) in toks.iter().enumerate() {
+                    let got = row[k] / POW10[pows[k] as usize];
+                    proptest::prop_assert_eq!(got.to_bits(), t.parse::<f64>().unwrap().to_bits(), "{}", t);
+                }
+                // The parser stands at the next row.
+                proptest::prop_assert_eq!(&text.as_bytes()[p.pos..], next);
+            }
+        }
+    }
+
+    /// Every number of every motion row of every real BVH file (../shared/data/bvh) through the reader's
+    /// row parser: `str::parse`'s exact bits for each (the reader's positions divide exactly so; its
+    /// angles use the reciprocal, tested with the sines). Skips when ../shared is absent.
+    #[test]
+    fn real_files_motion_values_are_std_bits() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/bvh");
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            eprintln!("skipped: {} absent", dir.display());
+            return;
+        };
+        let mut files = 0;
+        let mut values = 0usize;
+        for e in entries.flatten() {
+            let path = e.path();
+            let bytes = std::fs::read(&path).unwrap();
+            let mut p = Parser::new(&path, &bytes);
+            let h = p.hierarchy().unwrap();
+            let header = p.motion_header(&h).unwrap();
+            let (mut row, mut pows) = (vec![0.0; h.channels], vec![0u8; h.channels]);
+            for f in 0..header.frames {
+                p.skip_ws();
+                let text = std::str::from_utf8(&bytes[p.pos..]).unwrap();
+                let want: Vec<u64> = text
+                    .split(['\n', '\r'])
+                    .next()
+                    .unwrap()
+                    .split_ascii_whitespace()
+                    .map(|t| t.parse::<f64>().unwrap().to_bits())
+                    .collect();
+                p.row(&mut row, &mut pows, f, header.frames).unwrap();
+                let got: Vec<u64> =
+                    row.iter().zip(&pows).map(|(m, &k)| (m / POW10[k as usize]).to_bits()).collect();
+                assert_eq!(got, want, "{} frame {}", path.display(), f + 1);
+                values += got.len();
+            }
+            files += 1;
+        }
+        assert!(files >= 10, "{files} BVH files in {}", dir.display());
+        eprintln!("{files} files, {values} values, every one std's bits");
+    }
+
     #[test]
     fn fast_sin_cos_matches_std() {
         // std's argument deg * pi / 360 carries its own rounding (about 1e-16 of its size), so the bound
