@@ -51,6 +51,7 @@
 //! What it leaves to others: finding the annotation (segmentation, primitives, episodes). Reading glTF
 //! is not done here.
 
+use std::io::Write;
 use std::path::Path;
 
 use gltf_json as json;
@@ -61,7 +62,7 @@ use serde_json::json as value;
 
 use crate::annotation::{Annotation, EpisodeAnnotation};
 use crate::take::{Markers, Skeleton};
-use crate::write::atomic_write;
+use crate::write::{atomic_write, atomic_write_with};
 use crate::{Error, Result, Take};
 
 /// Choices for the glTF output.
@@ -109,7 +110,13 @@ pub enum ClipMode {
 pub fn write(take: &Take, path: &Path, options: &GltfOptions) -> Result<()> {
     let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     match extension.as_deref() {
-        Some("glb") => atomic_write(path, &to_glb(take, options)?),
+        Some("glb") => {
+            let (head, bin) = build(take, options)?.into_glb_parts()?;
+            atomic_write_with(path, |w| {
+                w.write_all(&head)?;
+                w.write_all(&bin)
+            })
+        }
         Some("gltf") => {
             let bin_path = path.with_extension("bin");
             let bin_name = bin_path.file_name().unwrap_or_default();
@@ -612,7 +619,16 @@ impl GltfDocument {
     }
 
     /// Serializes to GLB: header, JSON chunk (space-padded), BIN chunk (zero-padded; omitted when empty).
-    pub fn into_glb(mut self) -> Result<Vec<u8>> {
+    pub fn into_glb(self) -> Result<Vec<u8>> {
+        let (mut out, bin) = self.into_glb_parts()?;
+        out.extend_from_slice(&bin);
+        Ok(out)
+    }
+
+    /// The GLB in two pieces whose concatenation is [`GltfDocument::into_glb`]: the header, the JSON
+    /// chunk and the binary chunk's header; then the binary chunk's data. A writer sends them one after
+    /// the other, without copying the (large) binary data into one more buffer.
+    fn into_glb_parts(mut self) -> Result<(Vec<u8>, Vec<u8>)> {
         self.finish_buffer(None);
         let json = self.json_bytes()?;
         let json_len = pad4(json.len());
@@ -620,7 +636,7 @@ impl GltfDocument {
         let total = 12 + 8 + json_len + if self.bin.is_empty() { 0 } else { 8 + bin_len };
         let total32 = u32::try_from(total)
             .map_err(|_| Error::Invalid(format!("GLB of {total} bytes exceeds the format's 4 GiB")))?;
-        let mut out = Vec::with_capacity(total);
+        let mut out = Vec::with_capacity(20 + json_len + 8);
         out.extend_from_slice(b"glTF");
         out.extend_from_slice(&2u32.to_le_bytes());
         out.extend_from_slice(&total32.to_le_bytes());
@@ -631,10 +647,9 @@ impl GltfDocument {
         if !self.bin.is_empty() {
             out.extend_from_slice(&(bin_len as u32).to_le_bytes());
             out.extend_from_slice(b"BIN\0");
-            out.extend_from_slice(&self.bin);
-            out.resize(total, 0);
+            self.bin.resize(bin_len, 0);
         }
-        Ok(out)
+        Ok((out, self.bin))
     }
 
     /// Serializes to glTF JSON text plus the external buffer's bytes, which the JSON names `bin_uri`.
@@ -722,9 +737,11 @@ impl GltfDocument {
     }
 
     fn put_vec3(&mut self, v: [f32; 3]) {
-        for c in v {
-            self.put_f32(c);
+        let mut bytes = [0u8; 12];
+        for (dst, c) in bytes.chunks_exact_mut(4).zip(v) {
+            dst.copy_from_slice(&c.to_le_bytes());
         }
+        self.bin.extend_from_slice(&bytes);
     }
 
     // ----- the take's parts -----
@@ -937,9 +954,12 @@ impl GltfDocument {
                         q.iter_mut().for_each(|c| *c = -*c);
                     }
                     previous = Some(q);
-                    for c in q {
-                        self.put_f32(c as f32);
+                    // One 16-byte append per key rather than four of 4.
+                    let mut key = [0u8; 16];
+                    for (dst, c) in key.chunks_exact_mut(4).zip(q) {
+                        dst.copy_from_slice(&(c as f32).to_le_bytes());
                     }
+                    self.bin.extend_from_slice(&key);
                 }
             }
             let view = self.end_view(start, "joint rotations", None);
@@ -1555,6 +1575,22 @@ mod tests {
     fn json_of(take: &Take) -> serde_json::Value {
         let (text, _) = to_gltf(take, &GltfOptions::default(), "x.bin").unwrap();
         serde_json::from_str(&text).unwrap()
+    }
+
+    #[test]
+    fn written_glb_is_to_glb_byte_for_byte() {
+        // The file is sent in two pieces (header and JSON, then the binary chunk): the same bytes as the
+        // one-buffer GLB, with and without binary data.
+        let dir = std::env::temp_dir().join(format!("mocapseg-glb-parts-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.glb");
+        for t in [take(5, Some(chain(5)), None), take(0, None, None)] {
+            write(&t, &path, &GltfOptions::default()).unwrap();
+            let want = to_glb(&t, &GltfOptions::default()).unwrap();
+            assert_eq!(std::fs::read(&path).unwrap(), want);
+            assert_eq!(u32::from_le_bytes(want[8..12].try_into().unwrap()) as usize, want.len());
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
