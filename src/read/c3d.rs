@@ -967,7 +967,29 @@ fn analog_meta(
     Analog { rate, labels, units, scales, gen_scale, offsets, data: Vec::new() }
 }
 
-/// Decoded samples, in the source's units and axes until [`finish`].
+/// What [`finish`] does to every sample, when it is known before the data (the file states a known unit):
+/// the decoder then does it as it goes, in one pass over the samples instead of two.
+#[derive(Debug, Clone, Copy)]
+struct Resolve {
+    mpu: f64,
+    up_axis: UpAxis,
+    ignore_residual: bool,
+}
+
+/// Per-sample counts for [`finish`]'s warnings.
+#[derive(Debug, Clone, Copy, Default)]
+struct Counts {
+    /// Valid samples at exactly (0, 0, 0).
+    zeros: usize,
+    valid: usize,
+    /// Flagged samples read as valid (`ignore_residual`).
+    revived: usize,
+    /// Flagged samples whose coordinates are finite and not all zero.
+    flagged_with_coordinates: usize,
+}
+
+/// Decoded samples: in the source's units and axes until [`finish`], or already resolved (metres, +Y up,
+/// gaps NaN, `counts` filled) when `resolve` was known.
 struct Samples {
     positions: Vec<[f32; 3]>,
     residuals: Vec<f32>,
@@ -975,10 +997,14 @@ struct Samples {
     analog: Vec<f32>,
     /// Per channel `(scale × gen_scale, offset)`.
     analog_transform: Vec<(f64, f64)>,
+    resolve: Option<Resolve>,
+    counts: Counts,
 }
 
 impl Samples {
-    fn new(head: &Head) -> Samples {
+    /// `fuse`: resolve samples while decoding when the unit is known (always, but in a test that holds
+    /// that path to the two-pass one).
+    fn new(head: &Head, options: &Options, fuse: bool) -> Samples {
         let l = &head.layout;
         let n = l.frames * l.points;
         let transform = head
@@ -986,27 +1012,52 @@ impl Samples {
             .as_ref()
             .map(|a| a.scales.iter().zip(&a.offsets).map(|(s, o)| (s * a.gen_scale, *o)).collect())
             .unwrap_or_default();
+        let resolve = head.unit.as_deref().and_then(metres_per_unit).filter(|_| fuse).map(|mpu| Resolve {
+            mpu,
+            up_axis: head.up_axis,
+            ignore_residual: options.ignore_residual,
+        });
         Samples {
             positions: Vec::with_capacity(n),
             residuals: Vec::with_capacity(n),
             masks: Vec::with_capacity(n),
             analog: Vec::with_capacity(l.frames * l.analog_channels * l.analog_per_frame),
             analog_transform: transform,
+            resolve,
+            counts: Counts::default(),
         }
     }
 
-    /// Decodes whole frames (`data.len()` a multiple of the frame size).
+    /// Decodes whole frames (`data.len()` a multiple of the frame size). The processor and storage are
+    /// decided once here, not per value.
     fn decode(&mut self, l: &Layout, data: &[u8]) {
+        match (l.float, l.processor) {
+            (true, Processor::Intel) => self.decode_frames(l, data, f32::from_le_bytes, i16::from_le_bytes),
+            (true, Processor::Mips) => self.decode_frames(l, data, f32::from_be_bytes, i16::from_be_bytes),
+            (true, Processor::Dec) => self.decode_frames(l, data, dec_f32, i16::from_le_bytes),
+            (false, Processor::Mips) => self.decode_frames(l, data, f32::from_be_bytes, i16::from_be_bytes),
+            (false, _) => self.decode_frames(l, data, f32::from_le_bytes, i16::from_le_bytes),
+        }
+    }
+
+    #[inline(always)]
+    fn decode_frames(
+        &mut self,
+        l: &Layout,
+        data: &[u8],
+        f32_of: impl Fn([u8; 4]) -> f32 + Copy,
+        i16_of: impl Fn([u8; 2]) -> i16 + Copy,
+    ) {
         let point_bytes = l.points * if l.float { 16 } else { 8 };
         let scale = l.scale.abs();
         for frame in data.chunks_exact(l.frame_bytes) {
             let (pts, ana) = frame.split_at(point_bytes.min(frame.len()));
             if l.float {
                 for s in pts.chunks_exact(16).filter_map(|s| s.first_chunk::<16>()) {
-                    let x = l.processor.f32([s[0], s[1], s[2], s[3]]);
-                    let y = l.processor.f32([s[4], s[5], s[6], s[7]]);
-                    let z = l.processor.f32([s[8], s[9], s[10], s[11]]);
-                    let w = l.processor.f32([s[12], s[13], s[14], s[15]]);
+                    let x = f32_of([s[0], s[1], s[2], s[3]]);
+                    let y = f32_of([s[4], s[5], s[6], s[7]]);
+                    let z = f32_of([s[8], s[9], s[10], s[11]]);
+                    let w = f32_of([s[12], s[13], s[14], s[15]]);
                     // The residual word of a float file is the 4th float's integer value.
                     let word = if w.is_finite() { w as i32 } else { -1 };
                     self.push_point([x, y, z], word, scale);
@@ -1017,10 +1068,10 @@ impl Samples {
                 }
             } else {
                 for s in pts.chunks_exact(8).filter_map(|s| s.first_chunk::<8>()) {
-                    let x = l.processor.i16([s[0], s[1]]) as f64 * scale;
-                    let y = l.processor.i16([s[2], s[3]]) as f64 * scale;
-                    let z = l.processor.i16([s[4], s[5]]) as f64 * scale;
-                    let word = l.processor.i16([s[6], s[7]]) as i32;
+                    let x = i16_of([s[0], s[1]]) as f64 * scale;
+                    let y = i16_of([s[2], s[3]]) as f64 * scale;
+                    let z = i16_of([s[4], s[5]]) as f64 * scale;
+                    let word = i16_of([s[6], s[7]]) as i32;
                     self.push_point([x as f32, y as f32, z as f32], word, scale);
                 }
                 for s in ana.chunks_exact(2).filter_map(|s| s.first_chunk::<2>()) {
@@ -1035,18 +1086,40 @@ impl Samples {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn push_point(&mut self, xyz: [f32; 3], word: i32, scale: f64) {
-        if word < 0 || !xyz.iter().all(|v| v.is_finite()) {
+        let finite = xyz.iter().all(|v| v.is_finite());
+        let (mut residual, mask) = if word < 0 || !finite {
             // The coordinates stay until `finish` (they help guess a missing unit), then become NaN.
-            self.positions.push(xyz);
-            self.residuals.push(-1.0);
-            self.masks.push(0);
+            (-1.0, 0)
         } else {
+            (((word & 0xff) as f64 * scale) as f32, ((word >> 8) & 0xff) as u8)
+        };
+        let Some(r) = self.resolve else {
             self.positions.push(xyz);
-            self.residuals.push(((word & 0xff) as f64 * scale) as f32);
-            self.masks.push(((word >> 8) & 0xff) as u8);
+            self.residuals.push(residual);
+            self.masks.push(mask);
+            return;
+        };
+        // What `finish` does to a sample, here and now: exactly its arithmetic.
+        let c = &mut self.counts;
+        let real = residual < 0.0 && finite && xyz.iter().any(|v| *v != 0.0);
+        c.flagged_with_coordinates += real as usize;
+        if real && r.ignore_residual {
+            residual = 0.0;
+            c.revived += 1;
         }
+        let p = if residual < 0.0 {
+            [f32::NAN; 3]
+        } else {
+            c.valid += 1;
+            c.zeros += xyz.iter().all(|v| *v == 0.0) as usize;
+            let v = r.up_axis.to_y_up([xyz[0] as f64 * r.mpu, xyz[1] as f64 * r.mpu, xyz[2] as f64 * r.mpu]);
+            [v[0] as f32, v[1] as f32, v[2] as f32]
+        };
+        self.positions.push(p);
+        self.residuals.push(residual);
+        self.masks.push(mask);
     }
 
     #[inline]
@@ -1076,6 +1149,30 @@ fn guess_unit(positions: &[[f32; 3]]) -> (&'static str, f64) {
     (if p95 < 50.0 { "m" } else { "mm" }, p95)
 }
 
+/// [`Samples::push_point`]'s resolution, over samples decoded raw (the unit was guessed from them).
+fn resolve_samples(samples: &mut Samples, up_axis: UpAxis, mpu: f64, ignore_residual: bool) -> Counts {
+    let mut c = Counts::default();
+    for (p, r) in samples.positions.iter_mut().zip(samples.residuals.iter_mut()) {
+        let real = *r < 0.0 && p.iter().all(|v| v.is_finite()) && p.iter().any(|v| *v != 0.0);
+        c.flagged_with_coordinates += real as usize;
+        if real && ignore_residual {
+            *r = 0.0;
+            c.revived += 1;
+        }
+        if *r < 0.0 {
+            *p = [f32::NAN; 3];
+        } else {
+            c.valid += 1;
+            if p.iter().all(|v| *v == 0.0) {
+                c.zeros += 1;
+            }
+            let v = up_axis.to_y_up([p[0] as f64 * mpu, p[1] as f64 * mpu, p[2] as f64 * mpu]);
+            *p = [v[0] as f32, v[1] as f32, v[2] as f32];
+        }
+    }
+    c
+}
+
 fn finish(path: &Path, mut head: Head, mut samples: Samples, options: &Options) -> Take {
     let l = head.layout.clone();
     let mut warnings = std::mem::take(&mut head.warnings);
@@ -1095,28 +1192,12 @@ fn finish(path: &Path, mut head: Head, mut samples: Samples, options: &Options) 
             (g.to_string(), metres_per_unit(g).unwrap_or(0.001), "guess")
         }
     };
-    let mut zeros = 0usize;
-    let mut valid = 0usize;
-    let mut revived = 0usize;
-    let mut flagged_with_coordinates = 0usize;
-    for (p, r) in samples.positions.iter_mut().zip(samples.residuals.iter_mut()) {
-        let real = *r < 0.0 && p.iter().all(|v| v.is_finite()) && p.iter().any(|v| *v != 0.0);
-        flagged_with_coordinates += real as usize;
-        if real && options.ignore_residual {
-            *r = 0.0;
-            revived += 1;
-        }
-        if *r < 0.0 {
-            *p = [f32::NAN; 3];
-        } else {
-            valid += 1;
-            if p.iter().all(|v| *v == 0.0) {
-                zeros += 1;
-            }
-            let v = head.up_axis.to_y_up([p[0] as f64 * mpu, p[1] as f64 * mpu, p[2] as f64 * mpu]);
-            *p = [v[0] as f32, v[1] as f32, v[2] as f32];
-        }
-    }
+    let counts = match samples.resolve {
+        // The decoder resolved every sample as it went, with this unit (the file's).
+        Some(r) if r.mpu == mpu => samples.counts,
+        _ => resolve_samples(&mut samples, head.up_axis, mpu, options.ignore_residual),
+    };
+    let Counts { zeros, valid, revived, flagged_with_coordinates } = counts;
     if zeros > 0 {
         warnings.push(format!(
             "{zeros} valid samples are exactly (0, 0, 0) with a non-negative residual; kept as valid points, as \
@@ -1193,9 +1274,14 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Take> {
 
 /// [`read`] with options.
 pub fn read_with(path: &Path, bytes: &[u8], options: &Options) -> Result<Take> {
+    read_fused(path, bytes, options, true)
+}
+
+/// [`read_with`], resolving the samples as they are decoded (`fuse`) or in a pass after.
+fn read_fused(path: &Path, bytes: &[u8], options: &Options, fuse: bool) -> Result<Take> {
     let head = parse_head(path, bytes, bytes.len())?;
     let l = &head.layout;
-    let mut samples = Samples::new(&head);
+    let mut samples = Samples::new(&head, options, fuse);
     let start = l.data_offset;
     let end = start + l.frames * l.frame_bytes;
     if let Some(data) = bytes.get(start..end)
@@ -1246,7 +1332,7 @@ pub fn open_with(path: &Path, options: &Options) -> Result<Take> {
     let head = parse_head(path, &headbuf, file_len)?;
     drop(headbuf);
     let l = head.layout.clone();
-    let mut samples = Samples::new(&head);
+    let mut samples = Samples::new(&head, options, true);
     if l.frame_bytes > 0 && l.frames > 0 {
         file.seek(SeekFrom::Start(l.data_offset as u64)).map_err(io)?;
         let per_chunk = ((1 << 20) / l.frame_bytes).max(1);
@@ -1467,6 +1553,79 @@ mod tests {
 
     fn read_ok(bytes: &[u8]) -> Take {
         read(Path::new("t.c3d"), bytes).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The samples resolved as they are decoded (the reader's path when the file states its unit) are the
+    /// two-pass reading's exactly (decode raw, then resolve: the reader's path when the unit is guessed),
+    /// on every real C3D file (../shared/data/c3d; skipped when absent), with and without
+    /// `ignore_residual`, and on every processor and storage of the generated files.
+    #[test]
+    fn fused_resolution_is_the_two_pass_one_exactly() {
+        let same = |path: &Path, bytes: &[u8], options: &Options| {
+            let (a, b) = (read_fused(path, bytes, options, true), read_fused(path, bytes, options, false));
+            match (a, b) {
+                (Ok(a), Ok(b)) => {
+                    let bits = |t: &Take| {
+                        t.markers
+                            .as_ref()
+                            .map(|m| m.positions.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>())
+                    };
+                    assert_eq!(bits(&a), bits(&b), "{}", path.display());
+                    assert_eq!(format!("{a:?}"), format!("{b:?}"), "{}", path.display());
+                    a.markers.map_or(0, |m| m.positions.len())
+                }
+                (Err(a), Err(b)) => {
+                    assert_eq!(a.to_string(), b.to_string());
+                    0
+                }
+                (a, b) => panic!("{}: {:?} vs {:?}", path.display(), a.err(), b.err()),
+            }
+        };
+        for p in [Processor::Intel, Processor::Dec, Processor::Mips] {
+            for float in [false, true] {
+                let scale = if float { -0.1 } else { 0.1 };
+                let mut spec = Spec::new(p, scale, 2, 3);
+                spec.params = vec![
+                    Param("POINT", "USED", V::Scalar16(2)),
+                    Param("POINT", "SCALE", V::ScalarF(scale)),
+                    Param("POINT", "RATE", V::ScalarF(100.0)),
+                    Param("POINT", "FRAMES", V::Scalar16(3)),
+                    Param("POINT", "LABELS", V::S(&["A", "B"])),
+                    Param("POINT", "UNITS", V::S(&["mm"])),
+                ];
+                let mut data = Vec::new();
+                // A gap with coordinates, a valid origin, valid points with residual and mask bytes.
+                for f in 0..3i16 {
+                    for m in 0..2i16 {
+                        let word = if f == 1 && m == 1 { -1 } else { 0x0203 };
+                        let xyz = if f == 2 && m == 0 { [0, 0, 0] } else { [f * 10 + 1, -m, 700] };
+                        data.extend(if float {
+                            point_float(p, xyz.map(|v| v as f32 * 1.5), word as f32)
+                        } else {
+                            point_int(p, xyz, word)
+                        });
+                    }
+                }
+                let bytes = build(&spec, param_records(p, &spec.params), &data);
+                assert_eq!(same(Path::new("gen.c3d"), &bytes, &Options::default()), 6);
+            }
+        }
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/c3d");
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            eprintln!("skipped: {} absent", dir.display());
+            return;
+        };
+        let (mut files, mut samples) = (0, 0);
+        for e in entries.flatten() {
+            let path = e.path();
+            let bytes = std::fs::read(&path).unwrap();
+            for ignore_residual in [false, true] {
+                samples += same(&path, &bytes, &Options { ignore_residual });
+            }
+            files += 1;
+        }
+        assert!(files >= 20, "{files} C3D files in {}", dir.display());
+        eprintln!("{files} files, {samples} samples: the same bits");
     }
 
     #[test]
