@@ -158,6 +158,28 @@ fn a_wide_row_cannot_make_a_huge_take() {
     assert!(matches!(e, Error::Limit { .. }), "{e}");
 }
 
+/// The files of `tests/malformed/trc/`: inputs the fuzzer (`fuzz/`, target `trc`) found the reader wrong
+/// on, each refused now with its line.
+#[test]
+fn fuzz_findings_are_refused_with_their_line() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/trc");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).expect("tests/malformed/trc") {
+        let p = entry.expect("entry").path();
+        let bytes = std::fs::read(&p).expect("finding");
+        assert!(check(&bytes, &p.display().to_string()), "{}: read, expected a refusal", p.display());
+        n += 1;
+    }
+    assert!(n >= 1, "no finding in {}", dir.display());
+}
+
+#[test]
+fn a_coordinate_beyond_f32_is_refused_not_made_infinite() {
+    let s = "PathFileType\t4\t(X/Y/Z)\tx\nDataRate\tUnits\n100\tmm\nFrame#\tTime\tA\n\n1\t0\t1e39\t0\t0\n";
+    let e = mocapseg::read::trc::read(Path::new("big.trc"), s.as_bytes()).unwrap_err().to_string();
+    assert!(e.contains("big.trc: line 6") && e.contains("out of range"), "{e}");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
     #[test]

@@ -1249,7 +1249,8 @@ pub fn open_with(path: &Path, options: &Options) -> Result<Take> {
     let mut samples = Samples::new(&head);
     if l.frame_bytes > 0 && l.frames > 0 {
         file.seek(SeekFrom::Start(l.data_offset as u64)).map_err(io)?;
-        let per_chunk = ((1 << 20) / l.frame_bytes).max(1);
+        // about 1 MiB at a time, and no more than the file's frames (a small file allocates little)
+        let per_chunk = ((1 << 20) / l.frame_bytes).clamp(1, l.frames);
         let mut buf = vec![0u8; per_chunk * l.frame_bytes];
         let mut left = l.frames;
         while left > 0 {

@@ -20,7 +20,8 @@
 //! data format other than three coordinates (`X/Y/Z`), a header value row shorter than its keys or a
 //! `DataRate` that is not a positive number (`CameraRate` serves if `DataRate` is absent), a `Units` that is
 //! not a length unit (`mm`, `cm`, `m`, `in`, `ft`), a label row that does not start `Frame#`, a frame number
-//! that is not an integer, a time or a coordinate that is not a number (or is infinite), and a file that ends before its first data row (unless `NumFrames` is 0),
+//! that is not an integer, a time or a coordinate that is not a number (or is infinite, or a coordinate too large for the take's
+//! f32), and a file that ends before its first data row (unless `NumFrames` is 0),
 //! and a take whose `frames * markers` would exceed eight samples per byte of file ([`Error::Limit`]). Counts come from the
 //! rows themselves, never from the header: `NumFrames` and `NumMarkers` disagreeing with the rows is a
 //! warning.
@@ -92,7 +93,12 @@ fn coordinate(cell: &str) -> std::result::Result<Option<f64>, String> {
         return Ok(None);
     }
     match t.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(Some(v)),
+        // A take holds f32 metres, and every unit is at most a metre: a larger value would become infinite.
+        Ok(v) if v.abs() <= f32::MAX as f64 => Ok(Some(v)),
+        Ok(v) if v.is_finite() => Err(format!(
+            "'{t}' is out of range: expected a coordinate of magnitude at most {:e}, an empty cell or NaN",
+            f32::MAX
+        )),
         Ok(_) => Err(format!("'{t}' is infinite: expected a coordinate, an empty cell or NaN")),
         Err(_) => Err(format!("'{t}' is not a number: expected a coordinate, an empty cell or NaN")),
     }
