@@ -266,7 +266,16 @@ pub struct BodySpec {
 impl MarkerSet {
     /// Parses a marker-set JSON document.
     pub fn from_json(path: &std::path::Path, text: &str) -> crate::Result<MarkerSet> {
-        serde_json::from_str(text).map_err(|e| crate::Error::at_line(path, e.line(), e.to_string()))
+        serde_json::from_str(text).map_err(|e| {
+            // serde quotes what it met (an unknown field's name): a control character in it, such as a
+            // JSON "\n", would break the one-line message
+            let message: String = e
+                .to_string()
+                .chars()
+                .map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() })
+                .collect();
+            crate::Error::at_line(path, e.line(), message)
+        })
     }
 
     /// The Plug-in Gait full-body preset shipped in `presets/plug-in-gait.json`.
