@@ -233,3 +233,36 @@ fn flagged_samples_are_read_only_when_asked() {
     assert!(m.positions.iter().zip(&m.residuals).all(|(p, r)| *r < 0.0 || p.iter().all(|v| v.is_finite())));
     assert!(read.warnings.iter().any(|w| w.contains("read as valid points")), "{:?}", read.warnings);
 }
+
+/// The files of `tests/malformed/c3d/`: inputs the fuzzer (`fuzz/`, targets `c3d` and `convert`) found the
+/// reader wrong on: each reads, or is refused with a byte offset, in well under the fuzzer's second (here
+/// 5 s, for a test build on a loaded machine), and every writer takes what it reads.
+#[test]
+fn fuzz_findings_read_quickly_or_are_refused() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/c3d");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).expect("tests/malformed/c3d") {
+        let p = entry.expect("entry").path();
+        let bytes = std::fs::read(&p).expect("finding");
+        let name = p.display().to_string();
+        let start = std::time::Instant::now();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let worker = std::thread::spawn(move || {
+            let mut tally = Tally::default();
+            check(&name, "fuzz finding", &bytes, &mut tally);
+            if let Ok(take) = c3d::read(Path::new("finding.c3d"), &bytes) {
+                let _ = mocapseg::write::gltf::to_glb(&take, &Default::default());
+                let _ = mocapseg::write::usd::to_string(&take, &Default::default());
+                let _ = mocapseg::write::bvh::to_string(&take);
+                let _ = mocapseg::write::trc::to_string(&take, "finding.trc");
+            }
+            let _ = tx.send(());
+        });
+        let done = rx.recv_timeout(std::time::Duration::from_secs(5));
+        assert!(done.is_ok(), "{}: not read and written within 5 s", p.display());
+        worker.join().expect("no panic");
+        eprintln!("{}: {:.2} s", p.display(), start.elapsed().as_secs_f64());
+        n += 1;
+    }
+    assert!(n >= 1, "no finding in {}", dir.display());
+}

@@ -132,6 +132,7 @@ pub fn attach(take: &mut Take, located: &Located, data: &[u8], decode: impl Fn([
     };
     // World transforms (rotation, metres), None where untracked.
     let mut world: Vec<Option<(UnitQuaternion<f64>, Vector3<f64>)>> = Vec::with_capacity(frames * n);
+    let mut not_rotations = 0usize;
     for f in 0..frames {
         for k in 0..n {
             let at = (f * n + k) * FLOATS * 4;
@@ -140,8 +141,13 @@ pub fn attach(take: &mut Take, located: &Located, data: &[u8], decode: impl Fn([
                     .map_or(f64::NAN, |b| decode([b[0], b[1], b[2], b[3]]) as f64)
             });
             let ok = v[16] >= 0.0 && v[..16].iter().all(|x| x.is_finite());
-            world.push(ok.then(|| {
-                let m = Matrix3::new(v[0], v[4], v[8], v[1], v[5], v[9], v[2], v[6], v[10]);
+            let m = Matrix3::new(v[0], v[4], v[8], v[1], v[5], v[9], v[2], v[6], v[10]);
+            // Only a matrix near a rotation is made one: nalgebra's iteration never ends on some others
+            // (a zero matrix, huge entries), and such a sample is no rotation anyway.
+            let rotation =
+                ok && (m.transpose() * m - Matrix3::identity()).norm() < 0.1 && m.determinant() > 0.0;
+            not_rotations += usize::from(ok && !rotation);
+            world.push(rotation.then(|| {
                 let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&m));
                 (lab * r, to_y(Vector3::new(v[12], v[13], v[14]) * mpu))
             }));
@@ -230,5 +236,11 @@ pub fn attach(take: &mut Take, located: &Located, data: &[u8], decode: impl Fn([
             String::new()
         }
     ));
+    if not_rotations > 0 {
+        take.warnings.push(format!(
+            "ROTATION: {not_rotations} segment-frames hold a matrix that is not a rotation (not orthonormal, or \
+             a reflection): read as untracked"
+        ));
+    }
     take.skeleton = Some(Skeleton { joints, translations, rotations });
 }
