@@ -15,11 +15,12 @@ cd "$(dirname "$0")/.."
 target=$1 sanitizer=$2 max_len=$3 runs=$4 seconds=$5
 mkdir -p fuzz/logs
 log=fuzz/logs/$target-$sanitizer-$max_len.log
-env=()
-[ "$sanitizer" = address ] && env=(RUSTC_BOOTSTRAP=1)
+# each sanitizer builds in its own target directory, so that switching does not rebuild the other
+env=() dir=fuzz/target
+[ "$sanitizer" = address ] && env=(RUSTC_BOOTSTRAP=1) dir=fuzz/target/asan
 start=$(date +%s)
 set +e
-env "${env[@]}" cargo fuzz run --sanitizer "$sanitizer" "$target" "fuzz/corpus/$target" -- \
+env "${env[@]}" cargo fuzz run --sanitizer "$sanitizer" --target-dir "$dir" "$target" "fuzz/corpus/$target" -- \
   -max_len="$max_len" -timeout=1 -rss_limit_mb=1024 -malloc_limit_mb=64 \
   -runs="$runs" -max_total_time="$seconds" -print_final_stats=1 > "$log" 2>&1
 rc=$?

@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# Fills fuzz/corpus/TARGET/ (git-ignored) with the seeds of every fuzz target: the real files of
+# Fills fuzz/corpus/TARGET/ (git-ignored; or DIR/TARGET/ with an argument DIR) with the seeds of every fuzz target: the real files of
 # ../shared/data (when present) and samples/, the small hand-made seeds and the past findings committed in
 # fuzz/seeds/TARGET/ and tests/malformed/, and for `acclaim` and `convert` the framings those targets read
 # (see fuzz/fuzz_targets/). Idempotent; an existing corpus keeps what the fuzzer added to it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${MOCAPSEG_DATA:-../shared/data}
-out=fuzz/corpus
+out=${1:-fuzz/corpus}
 mkdir -p "$out"/{c3d,bvh,trc,acclaim,bodies_json,convert}
 
 # put TARGET FILE [NAME]: copy a file in, named after its content so that reruns do not duplicate it.
@@ -47,6 +47,7 @@ for t in c3d bvh trc acclaim; do
   done
   i=$((i + 1))
 done
+for f in fuzz/seeds/convert/*; do put convert "$f"; done
 for t in c3d bvh trc acclaim bodies_json convert; do
   echo "fuzz corpus $t: $(ls "$out/$t" | wc -l) files, $(du -sh "$out/$t" | cut -f1)"
 done

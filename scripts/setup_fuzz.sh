@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Installs cargo-fuzz, pinned, for the fuzz targets in fuzz/ (see fuzz/README.md). Not part of
-# scripts/setup.sh: the campaigns are run by hand, not in CI. Idempotent: an installed cargo-fuzz of the
-# pinned version is kept.
+# Installs cargo-fuzz, pinned, for the fuzz targets in fuzz/ (see fuzz/README.md): the campaigns, run by
+# hand, and the smoke run (scripts/fuzz_smoke.sh; not a stage of scripts/test.sh, see fuzz/README.md).
+# Idempotent: an installed cargo-fuzz of the pinned version is kept.
 set -euo pipefail
 version=0.13.2
 if cargo fuzz --version 2> /dev/null | grep -q " $version\$"; then

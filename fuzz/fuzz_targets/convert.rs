@@ -22,7 +22,8 @@ mod common;
 /// The longest take analysed (frames); longer ones are converted without analysis.
 const ANALYSED_FRAMES: usize = 120;
 
-/// `convert --episodes` with the command line's defaults.
+/// `convert --episodes --codebook 8`: the command line's defaults otherwise (the codebook was the default
+/// primitive when the campaigns ran).
 fn episodes() -> Options {
     Options {
         model: ModelChoice::parse("newton", 2).expect("newton"),
