@@ -216,6 +216,28 @@ fn a_lost_parameter_section_is_refused_naming_it() {
     assert!(!e.contains('\n'), "{e}");
 }
 
+/// A header whose parameter-section pointer names a block past the end of the file (a fuzz finding: a 3-KB
+/// file then claimed 60,453 markers from its header alone, and the TRC writer took over a second on it):
+/// refused in one line naming the cause; the file cut before its parameter section likewise.
+#[test]
+fn a_header_pointing_past_the_end_is_refused() {
+    let e = c3d::read(
+        Path::new("f.c3d"),
+        &std::fs::read(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/c3d/fuzz-header-past-the-end.c3d"),
+        )
+        .unwrap(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.starts_with("f.c3d: byte 0: the parameter section cannot be found"), "{e}");
+    assert!(e.contains("past the end of the file (3238 bytes, 7 blocks)") && !e.contains('\n'), "{e}");
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/c3dorg-s03_gait-pig.c3d");
+    let bytes = std::fs::read(sample).unwrap();
+    let e = c3d::read(Path::new("cut.c3d"), &bytes[..512]).unwrap_err().to_string();
+    assert!(e.contains("the parameter section cannot be found") && e.contains("past the end"), "{e}");
+}
+
 /// Every sample flagged invalid although the coordinates are real (Simi): no motion and a warning naming
 /// the option; with the option, the coordinates are points and a warning says so.
 #[test]

@@ -22,8 +22,8 @@ mod common;
 /// The longest take analysed (frames); longer ones are converted without analysis.
 const ANALYSED_FRAMES: usize = 120;
 
-/// `convert --episodes --codebook 8`: the command line's defaults otherwise (the codebook was the default
-/// primitive when the campaigns ran).
+/// `convert --episodes` with the command line's defaults (stroke primitives, whole-body cycles; the
+/// campaigns in fuzz/README.md ran with `--codebook 8`, the default primitive then).
 fn episodes() -> Options {
     Options {
         model: ModelChoice::parse("newton", 2).expect("newton"),
@@ -35,7 +35,7 @@ fn episodes() -> Options {
         exclude: Vec::new(),
         strict: false,
         solver_is_default: true,
-        primitives: Some(Quantizer::Codebook { k: 8, seed: 1 }),
+        primitives: Some(Quantizer::Strokes),
         episodes: Some(VotingExperts::default()),
         whole_body: WholeBodyEpisodes::default(),
     }

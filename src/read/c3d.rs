@@ -559,6 +559,20 @@ fn parse_head(path: &Path, head: &[u8], file_len: usize) -> Result<Head> {
     let mut proc = Processor::Intel;
     let mut groups = Vec::new();
     let psection = if pblock >= 2 { head.get(pstart..pstart + 4) } else { None };
+    if pblock >= 2 && psection.is_none() && pstart + 4 > file_len {
+        // The header points past the end of the file: nothing after it can be read as the header says
+        // (its point and frame counts are unverifiable), so the file is refused, not read from the
+        // header alone (a 3-KB file then claimed 60,453 markers).
+        return Err(Error::at_byte(
+            path,
+            0,
+            format!(
+                "the parameter section cannot be found: the header names block {pblock} (byte {pstart}), \
+                 past the end of the file ({file_len} bytes, {} blocks)",
+                file_len.div_ceil(BLOCK)
+            ),
+        ));
+    }
     match psection {
         None => warnings.push(format!(
             "no parameter section (header names block {pblock}, file has {} blocks); read from the header \
