@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One fuzz campaign: scripts/fuzz_campaign.sh TARGET SANITIZER MAX_LEN RUNS SECONDS
-#   TARGET     a target of fuzz/fuzz_targets (c3d, bvh, trc, acclaim, bodies_json, convert)
+#   TARGET     a target of fuzz/fuzz_targets (c3d, bvh, trc, acclaim, bodies_json, convert, gltf, fbx)
 #   SANITIZER  none, or address (AddressSanitizer, through RUSTC_BOOTSTRAP=1 on the stable toolchain)
 #   MAX_LEN    the longest input, bytes
 #   RUNS       stop after this many executions ...  SECONDS  ... or after this long, whichever comes first

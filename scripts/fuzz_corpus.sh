@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${MOCAPSEG_DATA:-../shared/data}
 out=${1:-fuzz/corpus}
-mkdir -p "$out"/{c3d,bvh,trc,acclaim,bodies_json,convert}
+mkdir -p "$out"/{c3d,bvh,trc,acclaim,bodies_json,convert,gltf,fbx}
 
 # put TARGET FILE [NAME]: copy a file in, named after its content so that reruns do not duplicate it.
 put() {
@@ -21,6 +21,14 @@ for f in "$data"/bvh/*.bvh samples/*.bvh fuzz/seeds/bvh/* tests/malformed/bvh/*;
 for f in "$data"/trc/*.trc fuzz/seeds/trc/* tests/malformed/trc/*; do put trc "$f"; done
 for f in presets/*.json fuzz/seeds/bodies_json/* tests/malformed/bodies_json/*; do put bodies_json "$f"; done
 for f in "$data"/asfamc/*.asf fuzz/seeds/acclaim/* tests/malformed/acclaim/*; do put acclaim "$f"; done
+# gltf: the real GLBs and our own GLB of each BVH sample; fbx: the real FBX files (binary and ASCII)
+for f in "$data"/gltf/*.glb "$data"/gltf/*.gltf fuzz/seeds/gltf/*; do put gltf "$f"; done
+if [ -x target/release/mocapseg ]; then
+  for f in samples/*.bvh; do
+    target/release/mocapseg convert "$f" -o "$out/gltf/$(basename "$f" .bvh).glb" > /dev/null 2>&1 || true
+  done
+fi
+for f in "$data"/fbx/*.fbx fuzz/seeds/fbx/*; do put fbx "$f"; done
 
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -48,6 +56,6 @@ for t in c3d bvh trc acclaim; do
   i=$((i + 1))
 done
 for f in fuzz/seeds/convert/*; do put convert "$f"; done
-for t in c3d bvh trc acclaim bodies_json convert; do
+for t in c3d bvh trc acclaim bodies_json convert gltf fbx; do
   echo "fuzz corpus $t: $(ls "$out/$t" | wc -l) files, $(du -sh "$out/$t" | cut -f1)"
 done

@@ -14,7 +14,7 @@ trap 'rm -rf "$corpus"' EXIT
 bash scripts/fuzz_corpus.sh "$corpus" > /dev/null
 cargo fuzz build --sanitizer none
 mkdir -p fuzz/logs
-for t in c3d bvh trc acclaim bodies_json convert; do
+for t in c3d bvh trc acclaim bodies_json convert gltf fbx; do
   log=fuzz/logs/smoke-$t.log
   if ! fuzz/target/x86_64-unknown-linux-gnu/release/"$t" "$corpus/$t" -artifact_prefix="fuzz/logs/smoke-$t-" -seed=1 -max_len=4096 -timeout=1 \
     -rss_limit_mb=1024 -malloc_limit_mb=64 -max_total_time="$seconds" -print_final_stats=1 > "$log" 2>&1; then

@@ -441,21 +441,7 @@ def gait_cycles(path):
     data = np.array([[float(r[i]) for i in hip] for r in rows if len(r) == len(ch)])
     x = np.unwrap(np.radians(data), axis=0)
     x = x[:, int(np.argmax(x.std(axis=0)))]
-    x = smooth(x - x.mean(), max(1, int(0.05 * rate)))
-    n = len(x)
-    lo, hi = int(0.6 * rate), min(int(2.0 * rate), n // 2)
-    if hi <= lo:
-        return None, rate
-    ac = np.array([np.dot(x[:-lag], x[lag:]) / (n - lag) for lag in range(lo, hi)])
-    period = lo + int(np.argmax(ac))
-    peaks = []
-    for i in np.argsort(-x):
-        if all(abs(i - p) >= 0.7 * period for p in peaks):
-            peaks.append(int(i))
-    peaks = sorted(p for p in peaks if 0 < p < n - 1)
-    if len(peaks) < 4:
-        return None, rate
-    return peaks, rate
+    return periodic_peaks(x, rate, 0.6, 2.0), rate
 
 
 def strings_per_cycle(segments, symbols, bounds):

@@ -994,14 +994,33 @@ fn stroke_primitives(
     vectors: &[Vec<f64>],
     words: &RotationLabeller,
 ) -> primitives::Quantized {
-    let classes: Vec<Option<bool>> = st.direction.clone();
-    let mut ids: Vec<Option<bool>> = Vec::new();
+    by_class(&st.direction, vectors, |c| {
+        words.stroke(c.map(|up| if up { st.axis } else { st.axis.map(|a| -a) }))
+    })
+}
+
+/// Primitives by the words of their label without the tempo (a translating body: `walks forward`,
+/// `stands`), ids in order of first appearance.
+fn by_words(vectors: &[Vec<f64>], dims: &[&str], labeller: &dyn Labeller) -> primitives::Quantized {
+    let classes: Vec<String> =
+        vectors.iter().map(|v| vocabulary::without_tempo(&labeller.label(dims, v)).to_string()).collect();
+    by_class(&classes, vectors, Clone::clone)
+}
+
+/// One symbol per distinct class (ids in order of first appearance), with the mean vector of its members
+/// as the representative and `label(class)` as its label.
+fn by_class<K: PartialEq + Clone>(
+    classes: &[K],
+    vectors: &[Vec<f64>],
+    label: impl Fn(&K) -> String,
+) -> primitives::Quantized {
+    let mut ids: Vec<K> = Vec::new();
     let symbols: Vec<u32> = classes
         .iter()
         .map(|c| match ids.iter().position(|x| x == c) {
             Some(i) => i as u32,
             None => {
-                ids.push(*c);
+                ids.push(c.clone());
                 (ids.len() - 1) as u32
             }
         })
@@ -1012,45 +1031,9 @@ fn stroke_primitives(
         .map(|(sym, c)| {
             let members: Vec<&Vec<f64>> =
                 vectors.iter().zip(&symbols).filter(|(_, s)| **s == sym as u32).map(|(v, _)| v).collect();
-            let axis = c.map(|up| if up { st.axis } else { st.axis.map(|a| -a) });
             primitives::Primitive {
                 symbol: sym as u32,
-                label: words.stroke(axis),
-                center: mean_vector(&members),
-                count: members.len(),
-            }
-        })
-        .collect();
-    primitives::Quantized { symbols, primitives }
-}
-
-/// Primitives by the words of their label without the tempo (a translating body: `walks forward`,
-/// `stands`), ids in order of first appearance.
-fn by_words(vectors: &[Vec<f64>], dims: &[&str], labeller: &dyn Labeller) -> primitives::Quantized {
-    let mut classes: Vec<String> = Vec::new();
-    let symbols: Vec<u32> = vectors
-        .iter()
-        .map(|v| {
-            let label = labeller.label(dims, v);
-            let class = vocabulary::without_tempo(&label).to_string();
-            match classes.iter().position(|c| *c == class) {
-                Some(i) => i as u32,
-                None => {
-                    classes.push(class);
-                    (classes.len() - 1) as u32
-                }
-            }
-        })
-        .collect();
-    let primitives = classes
-        .into_iter()
-        .enumerate()
-        .map(|(sym, label)| {
-            let members: Vec<&Vec<f64>> =
-                vectors.iter().zip(&symbols).filter(|(_, s)| **s == sym as u32).map(|(v, _)| v).collect();
-            primitives::Primitive {
-                symbol: sym as u32,
-                label,
+                label: label(c),
                 center: mean_vector(&members),
                 count: members.len(),
             }

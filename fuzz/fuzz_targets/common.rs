@@ -30,3 +30,19 @@ pub fn check_refusal(e: &Error, file: &str, at: Where) {
     };
     assert!(placed, "a refusal that does not say where: {text}");
 }
+
+/// Panics unless a take's arrays match its counts: a finite positive rate, one rotation and translation per
+/// frame and joint with parents before children, one position and residual per frame and marker.
+#[allow(dead_code)] // the targets that read a whole take use it
+pub fn check_take(take: &mocapseg::Take) {
+    assert!(take.frame_rate.is_finite() && take.frame_rate > 0.0, "frame rate {}", take.frame_rate);
+    if let Some(s) = &take.skeleton {
+        let n = take.frames * s.joints.len();
+        assert_eq!((s.rotations.len(), s.translations.len()), (n, n), "rotations, translations");
+        assert!(s.joints.iter().enumerate().all(|(i, j)| j.parent.is_none_or(|p| p < i)), "parents first");
+    }
+    if let Some(m) = &take.markers {
+        let n = take.frames * m.count();
+        assert_eq!((m.positions.len(), m.residuals.len()), (n, n), "samples");
+    }
+}
