@@ -22,13 +22,13 @@ for f in "$data"/trc/*.trc fuzz/seeds/trc/* tests/malformed/trc/*; do put trc "$
 for f in presets/*.json fuzz/seeds/bodies_json/* tests/malformed/bodies_json/*; do put bodies_json "$f"; done
 for f in "$data"/asfamc/*.asf fuzz/seeds/acclaim/* tests/malformed/acclaim/*; do put acclaim "$f"; done
 # gltf: the real GLBs and our own GLB of each BVH sample; fbx: the real FBX files (binary and ASCII)
-for f in "$data"/gltf/*.glb "$data"/gltf/*.gltf fuzz/seeds/gltf/*; do put gltf "$f"; done
+for f in "$data"/gltf/*.glb "$data"/gltf/*.gltf fuzz/seeds/gltf/* tests/malformed/gltf/*; do put gltf "$f"; done
 if [ -x target/release/mocapseg ]; then
   for f in samples/*.bvh; do
     target/release/mocapseg convert "$f" -o "$out/gltf/$(basename "$f" .bvh).glb" > /dev/null 2>&1 || true
   done
 fi
-for f in "$data"/fbx/*.fbx fuzz/seeds/fbx/*; do put fbx "$f"; done
+for f in "$data"/fbx/*.fbx fuzz/seeds/fbx/* tests/malformed/fbx/*; do put fbx "$f"; done
 
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT

@@ -158,3 +158,18 @@ fn truncations_garbage_and_flips() {
         .to_string();
     assert_eq!(e, "v.fbx: byte 23: FBX version: expected 6000..8000, found 1");
 }
+
+/// The fuzzer's findings (`fuzz/`, target `fbx`; files in `tests/malformed/fbx/`): refused in one line
+/// naming the file, never a panic (a property length near 2⁶⁴ overflowed the record's end).
+#[test]
+fn fuzz_findings_are_refused_in_one_line() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/fbx");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).expect("tests/malformed/fbx") {
+        let p = entry.expect("entry").path();
+        let bytes = std::fs::read(&p).expect("finding");
+        assert!(check(&bytes, &p.display().to_string()), "{}: read although malformed", p.display());
+        n += 1;
+    }
+    assert!(n >= 1, "no finding in {}", dir.display());
+}

@@ -522,3 +522,20 @@ fn inspect_lists_the_takes_and_take_chooses_one() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("no take named \"Jump\": the file has Survey, Walk, Run"), "{err}");
 }
+
+/// The fuzzer's findings (`fuzz/`, target `gltf`; files in `tests/malformed/gltf/`): refused in one line
+/// naming the glTF file (a buffer URI that names no file was refused naming only that file).
+#[test]
+fn fuzz_findings_are_refused_naming_the_gltf() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/gltf");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).expect("tests/malformed/gltf") {
+        let p = entry.expect("entry").path();
+        let bytes = std::fs::read(&p).expect("finding");
+        let e = reader::read(Path::new("finding.gltf"), &bytes, None).expect_err("malformed").to_string();
+        assert!(e.starts_with("finding.gltf: "), "{}: {e}", p.display());
+        assert!(!e.contains('\n'), "{}: {e}", p.display());
+        n += 1;
+    }
+    assert!(n >= 1, "no finding in {}", dir.display());
+}

@@ -147,7 +147,8 @@ fn check_binary(path: &Path, bytes: &[u8]) -> Result<()> {
             }
             let props_len = word(at + if wide { 16 } else { 8 });
             let name_len = bytes[at + head - 1] as u64;
-            let body = (at + head) as u64 + name_len + props_len;
+            // props_len is the file's word: a sum past u64 is past the record too
+            let body = ((at + head) as u64 + name_len).saturating_add(props_len);
             if record_end > end as u64 || body > record_end {
                 return Err(Error::at_byte(
                     path,

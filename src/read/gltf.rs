@@ -334,7 +334,13 @@ impl<'a> Doc<'a> {
                         });
                     }
                     let file = path.parent().unwrap_or(Path::new("")).join(percent_decode(uri));
-                    let data = std::fs::read(&file).map_err(|e| Error::io(&file, e))?;
+                    let data = std::fs::read(&file).map_err(|e| {
+                        Error::at_byte(
+                            path,
+                            json_at,
+                            format!("buffers[{i}].uri {uri:?}: cannot read {file:?}: {e}"),
+                        )
+                    })?;
                     Buffer { data: Cow::Owned(data), file, at: 0 }
                 }
             };
