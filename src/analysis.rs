@@ -867,6 +867,8 @@ fn annotate(
             };
             labels.insert(sym as u32, label);
         }
+        // with cycles over strokes, each episode's label is its leading body's strokes (set below)
+        let mut cycle_labels: Vec<EpisodeAnnotation> = Vec::new();
         let mut episodes = match options.whole_body {
             WholeBodyEpisodes::Tuples => {
                 let (episodes, w, t) = find_episodes(voting, &wb.symbols, &intervals, &labels, frame_rate);
@@ -884,6 +886,9 @@ fn annotate(
             }
             WholeBodyEpisodes::Cycles => {
                 let found = cycles::cycles(&out.bodies, &stroke_motion, &spans, frames, min_frames);
+                if by_strokes {
+                    cycle_labels = cycle_episodes(&found, &out.bodies, frame_rate);
+                }
                 let frames_cut: Vec<usize> = found.iter().skip(1).map(|c| c.start).collect();
                 let cuts = interval_cuts(&intervals, &frames_cut);
                 let mut eps = episodes_at(&wb.symbols, &cuts, &intervals, &labels, frame_rate);
@@ -906,10 +911,8 @@ fn annotate(
         for e in &mut episodes {
             e.label = whole_body_episode_label(&out.bodies, e.start, e.end);
         }
-        if options.whole_body == WholeBodyEpisodes::Cycles && by_strokes {
-            let min_frames = ((cycles::MIN_SECONDS * frame_rate).round() as usize).max(1);
-            let found = cycles::cycles(&out.bodies, &stroke_motion, &spans, frames, min_frames);
-            let named = cycle_episodes(&found, &out.bodies, frame_rate);
+        if !cycle_labels.is_empty() {
+            let named = &cycle_labels;
             let others = |start: usize, end: usize| {
                 out.bodies
                     .iter()
@@ -932,12 +935,7 @@ fn annotate(
         out.settings.window = window_used.or(Some(voting.window));
         out.settings.threshold = threshold_used.map(|t| t as f64);
         for a in &mut activities {
-            a.episodes.clear();
-            for e in episodes.iter().filter(|e| e.start < a.end && e.end > a.start) {
-                if !a.episodes.contains(&e.id) {
-                    a.episodes.push(e.id);
-                }
-            }
+            a.episodes = activities::overlapping_episodes(&episodes, a.start, a.end);
         }
         out.whole_body =
             Some(SequenceAnnotation { intervals, symbols: wb.symbols, labels, episodes, activities });

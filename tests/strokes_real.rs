@@ -2,24 +2,17 @@
 //! --json` on `samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh`), against what the file itself says: the
 //! hip's flexion channel, read here from the BVH text, independently of the library.
 
-use std::path::Path;
-use std::process::Command;
-
 use serde_json::Value;
+
+#[path = "support/cli.rs"]
+mod cli_support;
+use cli_support::{bin, root, run, stderr};
 
 const WALK: &str = "samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh";
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn segment(path: &str) -> Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_mocapseg"))
-        .args(["segment", path, "--episodes", "--json"])
-        .current_dir(root())
-        .output()
-        .expect("run mocapseg");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run(bin().args(["segment", path, "--episodes", "--json"]).current_dir(root()));
+    assert!(out.status.success(), "{}", stderr(&out));
     serde_json::from_slice(&out.stdout).expect("JSON")
 }
 

@@ -381,6 +381,17 @@ fn label(speeds: &[(String, Vec<f64>)], same_id: &[(usize, usize)], a: usize, b:
     format!("{head}{suffix}")
 }
 
+/// The ids of the `episodes` that overlap frames `[start, end)`, each once, in order of first appearance.
+pub fn overlapping_episodes(episodes: &[EpisodeAnnotation], start: usize, end: usize) -> Vec<u32> {
+    let mut ids: Vec<u32> = Vec::new();
+    for e in episodes.iter().filter(|e| e.start < end && e.end > start) {
+        if !ids.contains(&e.id) {
+            ids.push(e.id);
+        }
+    }
+    ids
+}
+
 /// The activities of a take from its bodies' segments (with symbols and parameters) and its whole-body
 /// episodes. Empty when the take has no frames.
 pub fn activities(
@@ -434,15 +445,7 @@ pub fn activities(
             start_time: seconds(start),
             end_time: seconds(end),
             label: label(&f.speeds, &occurrences(id), start, end, rate),
-            episodes: {
-                let mut ids: Vec<u32> = Vec::new();
-                for e in episodes.iter().filter(|e| e.start < end && e.end > start) {
-                    if !ids.contains(&e.id) {
-                        ids.push(e.id);
-                    }
-                }
-                ids
-            },
+            episodes: overlapping_episodes(episodes, start, end),
         })
         .collect()
 }
