@@ -12,11 +12,13 @@ For every file:
 Prints a line per file with the worst differences and a summary line; exits 1 on any mismatch beyond
 storage precision (or if an oracle cannot read a file we wrote).
 """
+import atexit
 import glob
 import json
 import os
 import subprocess
 import sys
+import shutil
 import tempfile
 import warnings
 
@@ -200,6 +202,7 @@ def main(argv):
     n_written_ok = 0
     worst = {"pos": 0.0, "analog": 0.0}
     tmp = tempfile.mkdtemp(prefix="compare_c3d_")
+    atexit.register(shutil.rmtree, tmp, ignore_errors=True)
     for path in files:
         name = os.path.basename(path)
         try:

@@ -20,11 +20,26 @@ for a in "$@"; do [ "$a" = "--blender" ] && want_blender=1; done
 
 stamp() { cat "$@" | sha256sum | cut -c1-16; }
 # install VENV REQUIREMENTS: fills the wheelhouse (a no-op when every pinned wheel is there), then installs
-# from it alone.
+# from it alone. No pip cache: the wheelhouse is the cache, and a second copy of bpy's 300-MB wheel in
+# ~/.cache/pip is what a nearly full disk cannot spare.
 install() {
-  "$1/bin/pip" download --quiet --find-links "$wheels" -d "$wheels" -r "$2"
-  "$1/bin/pip" install --quiet --no-index --find-links "$wheels" -r "$2"
+  "$1/bin/pip" download --quiet --no-cache-dir --find-links "$wheels" -d "$wheels" -r "$2"
+  "$1/bin/pip" install --quiet --no-cache-dir --no-index --find-links "$wheels" -r "$2"
 }
+
+# The disk is shared with other machines' work and has been seen with 300 MB free. Say so in one line
+# before the first install fails halfway with ENOSPC: what is free, where, and what a run of the checks
+# from this state needs (MiB: .venv 700, .venv-blender 1100, cargo's target/ 7000 cold, 1500 warm).
+need=1500
+[ -d target ] || need=7000
+[ -f .venv/.stamp ] || need=$((need + 700))
+[ "$want_blender" = 1 ] && [ ! -f .venv-blender/.stamp ] && need=$((need + 1100))
+free=$(df -Pm . | awk 'NR == 2 { print $4 }')
+if [ -n "$free" ] && [ "$free" -lt "$need" ]; then
+  echo "setup: $(pwd): only $free MiB free on its disk; the checks need about $need MiB from here" \
+    "(.venv, .venv-blender with bpy, cargo's target/). Free some space and run again." >&2
+  exit 1
+fi
 
 venv_lists=(scripts/requirements.txt scripts/requirements-dask.txt)
 if [ ! -f .venv/.stamp ] || [ "$(cat .venv/.stamp)" != "$(stamp "${venv_lists[@]}")" ]; then

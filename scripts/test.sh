@@ -13,6 +13,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TERM_COLOR=never
+# A cold CI run gains nothing from incremental caches (several GB of target/ on a shared disk).
+[ -n "${CI:-}" ] && export CARGO_INCREMENTAL=0
 mkdir -p .cache
 passed=0
 stage() { echo; echo "=== $1"; }

@@ -171,7 +171,7 @@ fn writer_refuses_a_take_without_a_skeleton_and_writes_atomically() {
     let Some(dir) = data_dir() else { return };
     let path = dir.join("bvh/bandai1_walk_normal_002.bvh");
     let mut take = mocapseg::read::open(&path, &ReadOptions::default()).unwrap();
-    let out = std::env::temp_dir().join(format!("mocapseg-bvh-{}.bvh", std::process::id()));
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bvh_real-writer.bvh");
     mocapseg::write::bvh::write(&take, &out).unwrap();
     let back = mocapseg::read::open(&out, &ReadOptions { bvh_unit: Some("cm".into()), ..Default::default() })
         .unwrap();

@@ -7,6 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+#[path = "support/cli.rs"]
+mod cli_support;
+use cli_support::tmp;
+
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_mocapseg"));
     for var in SCHEDULER_VARS {
@@ -25,13 +29,6 @@ fn sample(name: &str) -> PathBuf {
 fn shared(name: &str) -> Option<PathBuf> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/c3d").join(name);
     p.exists().then_some(p)
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mocapseg-batch-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 fn stderr(o: &Output) -> String {

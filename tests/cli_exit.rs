@@ -5,19 +5,16 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
+#[path = "support/cli.rs"]
+mod cli_support;
+use cli_support::tmp;
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_mocapseg"))
 }
 
 fn sample(name: &str) -> String {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("samples").join(name).display().to_string()
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mocapseg-exit-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 fn run(args: &[&str]) -> Output {

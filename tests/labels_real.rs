@@ -81,7 +81,7 @@ fn files() -> Vec<PathBuf> {
 #[test]
 fn every_label_on_real_takes_is_short_and_in_words() {
     let exe = env!("CARGO_BIN_EXE_mocapseg");
-    let dir = std::env::temp_dir().join(format!("mocapseg-labels-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("labels_real");
     std::fs::create_dir_all(&dir).unwrap();
     let mut longest = (0usize, String::new(), String::new());
     for file in files() {

@@ -1,5 +1,5 @@
 //! What the command-line tests share: the real binary, the shipped samples, a scratch directory per test
-//! binary and name, and a run's stderr as text.
+//! binary and name (under cargo's target/tmp, replaced by the next run), and a run's stderr as text.
 #![allow(dead_code)]
 
 use std::path::PathBuf;
@@ -20,13 +20,11 @@ pub fn sample(name: &str) -> PathBuf {
     root().join("samples").join(name)
 }
 
-/// An empty scratch directory, named after the test binary, the process and `name`.
+/// An empty scratch directory `target/tmp/{test binary}-{name}`. It is emptied by the next run, not left
+/// behind: a directory per process id under the system's temp directory left hundreds of megabytes a run,
+/// and filled a shared CI disk.
 pub fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "mocapseg-{}-{}-{name}",
-        env!("CARGO_CRATE_NAME"),
-        std::process::id()
-    ));
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{}-{name}", env!("CARGO_CRATE_NAME")));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d

@@ -25,9 +25,10 @@ pub fn python() -> Option<PathBuf> {
     None
 }
 
-/// A fresh, empty directory `mocapseg-{prefix}-{name}-{pid}` under the system temp directory.
+/// A fresh, empty directory `target/tmp/{prefix}-{name}` (emptied by the next run, never left behind in the
+/// system's temp directory).
 pub fn temp_dir(prefix: &str, name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("mocapseg-{prefix}-{name}-{}", std::process::id()));
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{prefix}-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
