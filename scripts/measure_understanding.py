@@ -230,6 +230,51 @@ def gait_events_default(extra):
     return totals["hits"] / n, totals["rand"] / n
 
 
+CONTACT_TUNED = ("c3dorg-s00_vicon_pyCGM2_CGM24_Walking01.c3d", "c3dorg-s03_gait-pig.c3d")
+
+
+def gait_contacts(extra):
+    """Part 1c: the same events against the ends of that side's foot bodies' contacts (`contacts` in
+    `segment --json`, default bodies): a contact's start is a foot strike, its end a foot off; either end
+    within +-TOL_FRAMES frames of an event counts. Chance: the same number of distinct frames drawn
+    uniformly (exact, per event). The contacts' speed threshold was chosen on CONTACT_TUNED; the other takes
+    are held out, and reported apart."""
+    rows = []
+    totals = {True: [0, 0, 0.0], False: [0, 0, 0.0]}
+    for name, path, info, events in gait_takes():
+        frames = info["frames"]
+        if not any(events.values()):
+            continue
+        doc = run_json(["segment", path, "--json"] + extra)
+        for side in "LR":
+            feet = set(foot_markers(info["markers"], side))
+            if not events[side] or not feet:
+                continue
+            bodies = [b for b in doc["bodies"] if feet & set(b["markers"])]
+            keys = sorted({f for b in bodies for c in b.get("contacts", []) for f in (c["start"], c["end"])
+                           if 0 < f < frames})
+            ev = sorted(events[side])
+            h = hits(keys, ev)
+            hr = sum(random_hit_probability(frames, len(keys), e) for e in ev)
+            tuned = name in CONTACT_TUNED
+            rows.append((name + (" (tuned)" if tuned else ""), side, frames, len(ev), len(keys), h, hr))
+            t = totals[tuned]
+            t[0] += len(ev)
+            t[1] += h
+            t[2] += hr
+    print(f"1c. Gait events within +-{TOL_FRAMES} frames of a contact start or end of that side's foot bodies, defaults")
+    print(f"{'file':52} {'side':4} {'frames':>6} {'ev':>3} {'ends':>4} {'hit':>6} {'chance':>6}")
+    for r in rows:
+        print(f"{r[0]:52} {r[1]:4} {r[2]:6} {r[3]:3} {r[4]:4} {r[5] / r[3]:6.2f} {r[6] / r[3]:6.2f}")
+    out = {}
+    for tuned, label in ((True, "tuned on"), (False, "held out"), (None, "all")):
+        t = [sum(x) for x in zip(totals[True], totals[False])] if tuned is None else totals[tuned]
+        n = max(t[0], 1)
+        out[label] = (t[1] / n, t[2] / n, t[0])
+        print(f"{label:52} {'':4} {'':6} {t[0]:3} {'':4} {t[1] / n:6.2f} {t[2] / n:6.2f}")
+    return out
+
+
 # ---------------------------------------------------------------------------------------------- BVH helpers
 
 
@@ -606,6 +651,7 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         g, ge, gr = gait_events(tmp)
         gd, gdr = gait_events_default(extra)
+        gc = gait_contacts(extra)
         p, r, f, same, total = known_cuts(tmp, extra)
         ep_share, ep_multi, ep_total = episodes_repeat(extra)
         rs, rr, rc = repetition(extra)
@@ -620,6 +666,8 @@ def main():
           f"{ep_share:.2f} ({ep_multi} of {ep_total} takes over 10 s with more than one); "
           f"repeated cycles {rs:.2f} (shuffled {rr:.2f}, cyclic {rc:.2f}); held out, exercise cycles {hs:.2f} "
           f"(shuffled {hr:.2f})")
+    print("summary: gait events at the ends of the foot bodies' contacts (defaults): " + "; ".join(
+        f"{k} {h:.2f} (chance {c:.2f}, x{h / max(c, 1e-9):.1f}, {n} events)" for k, (h, c, n) in gc.items()))
     print("summary: " + measure_activities.summary(act_fig, act_cuts))
     return 0
 

@@ -29,9 +29,10 @@ install() {
 
 # The disk is shared with other machines' work and has been seen with 300 MB free. Say so in one line
 # before the first install fails halfway with ENOSPC: what is free, where, and what a run of the checks
-# from this state needs (MiB: .venv 700, .venv-blender 1100, cargo's target/ 7000 cold, 1500 warm).
+# from this state needs (MiB: .venv 700, .venv-blender 1100, cargo's target/ 4500 cold (3.8 GB measured on
+# a clean clone), 1500 warm).
 need=1500
-[ -d target ] || need=7000
+[ -d target ] || need=4500
 [ -f .venv/.stamp ] || need=$((need + 700))
 [ "$want_blender" = 1 ] && [ ! -f .venv-blender/.stamp ] && need=$((need + 1100))
 free=$(df -Pm . | awk 'NR == 2 { print $4 }')

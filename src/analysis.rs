@@ -6,8 +6,8 @@
 use std::time::Instant;
 
 use crate::annotation::{
-    AnalysisWarning, Annotation, BodyAnnotation, EpisodeAnnotation, SegmentAnnotation, SequenceAnnotation,
-    Settings, VERSION,
+    AnalysisWarning, Annotation, BodyAnnotation, ContactAnnotation, EpisodeAnnotation, SegmentAnnotation,
+    SequenceAnnotation, Settings, VERSION,
 };
 use crate::bodies::{self, BodyKind, MarkerSet, RigidBody};
 use crate::segment::cost::{Constraints, Cost};
@@ -17,7 +17,7 @@ use crate::understand::episodes::{self as ve, VotingExperts};
 use crate::understand::primitives::{self, Labeller, Quantizer};
 use crate::understand::strokes;
 use crate::understand::vocabulary::{self, RotationLabeller};
-use crate::understand::{activities, cycles};
+use crate::understand::{activities, contacts, cycles};
 use crate::{Error, Result, Take};
 
 /// The cost model, by its command-line name.
@@ -202,6 +202,8 @@ struct BodyResult {
     reach: Option<[f64; 3]>,
     /// A rotation body's rotation path, for the stroke primitives ([`strokes::rotation_path`]).
     path: Option<Vec<[f64; 3]>>,
+    /// Where it rests on the floor ([`contacts`]).
+    contacts: Vec<[usize; 2]>,
 }
 
 /// Analyses a take: every body segmented (in parallel), then primitives and episodes as asked.
@@ -357,7 +359,11 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         Solver::K(k) => format!("--segments {k}"),
         Solver::Penalised(p) => format!("--penalty {p}"),
     };
-    for ((b, t), (r, secs)) in bodies.iter().zip(results) {
+    let (world, point_ids) = WorldPoints::new(take, &bodies);
+    let at = |i: usize, f: usize| world.at(i, f);
+    let points = contacts::Points { frames: take.frames, at: &at };
+    let floor = contacts::floor(&points, &point_ids.concat());
+    for (((b, t), (r, secs)), ids) in bodies.iter().zip(results).zip(&point_ids) {
         let (first, again) =
             r.map_err(|e| Error::Invalid(format!("{}: body {}: {e}", take.source.file_name, b.name)))?;
         let (seg, bound) = match (first, again) {
@@ -412,6 +418,17 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
             fitted,
             reach,
             path,
+            contacts: floor
+                .map(|floor| {
+                    contacts::contacts(
+                        &points,
+                        ids,
+                        take.frame_rate,
+                        floor,
+                        &contacts::ContactOptions::default(),
+                    )
+                })
+                .unwrap_or_default(),
         });
     }
     if done.is_empty() {
@@ -430,8 +447,19 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         paths: done.iter_mut().map(|d| d.path.take()).collect(),
     };
     let mut annotation = annotate(take.frame_rate, take.frames, &segs, &markers, &words, options)?;
+    let seconds = |f: usize| if take.frame_rate > 0.0 { f as f64 / take.frame_rate } else { 0.0 };
     for (body, d) in annotation.bodies.iter_mut().zip(&done) {
         body.frame = Some(d.frame.clone());
+        body.contacts = d
+            .contacts
+            .iter()
+            .map(|&[start, end]| ContactAnnotation {
+                start,
+                end,
+                start_time: seconds(start),
+                end_time: seconds(end),
+            })
+            .collect();
         if let Some((least, reason)) = &d.bound {
             body.bound = Some(*least);
             body.bound_reason = Some(reason.clone());
@@ -446,6 +474,79 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         }
     }
     Ok((annotation, timings))
+}
+
+/// The take's points in the world for the contacts, and which of them make each body: a marker body's
+/// markers (ids `0..markers`); a skeleton joint's body, the joint, its child joints and its end sites
+/// (what moves with its rotation; ids after the markers, their world positions computed once, f32). A
+/// translation body has none: its points belong to the rotation bodies already.
+struct WorldPoints<'a> {
+    take: &'a Take,
+    markers: usize,
+    /// Skeleton points per frame: `[frame * per_frame + point]`.
+    skeleton: Vec<[f32; 3]>,
+    per_frame: usize,
+}
+
+impl<'a> WorldPoints<'a> {
+    fn new(
+        take: &'a Take,
+        bodies: &[(RigidBody, bodies::BodyTrajectories)],
+    ) -> (WorldPoints<'a>, Vec<Vec<usize>>) {
+        let markers = take.markers.as_ref().map_or(0, |m| m.count());
+        let mut skeleton = Vec::new();
+        let mut per_frame = 0;
+        let mut end_base = Vec::new();
+        if let Some(sk) = take.skeleton.as_ref().filter(|_| bodies.iter().any(|(b, _)| b.joint.is_some())) {
+            let nj = sk.joints.len();
+            per_frame = nj;
+            for j in &sk.joints {
+                end_base.push(per_frame);
+                per_frame += j.end_sites.len();
+            }
+            let frames = take.frames.min(sk.rotations.len().checked_div(nj).unwrap_or(0));
+            skeleton.reserve(frames * per_frame);
+            for f in 0..frames {
+                let w = sk.world_at(f);
+                skeleton.extend(w.iter().map(|(_, p)| [p.x as f32, p.y as f32, p.z as f32]));
+                for (j, joint) in sk.joints.iter().enumerate() {
+                    for e in &joint.end_sites {
+                        let q = w[j].1 + w[j].0 * e.offset;
+                        skeleton.push([q.x as f32, q.y as f32, q.z as f32]);
+                    }
+                }
+            }
+        }
+        let ids = bodies
+            .iter()
+            .map(|(b, _)| match (b.kind, b.joint, take.skeleton.as_ref()) {
+                (BodyKind::Translation, _, _) => Vec::new(),
+                (_, Some(j), Some(sk)) if j < sk.joints.len() => {
+                    let mut ids = vec![markers + j];
+                    ids.extend(
+                        (0..sk.joints.len()).filter(|&k| sk.joints[k].parent == Some(j)).map(|k| markers + k),
+                    );
+                    ids.extend((0..sk.joints[j].end_sites.len()).map(|e| markers + end_base[j] + e));
+                    ids
+                }
+                _ => b.markers.clone(),
+            })
+            .collect();
+        (WorldPoints { take, markers, skeleton, per_frame }, ids)
+    }
+
+    fn at(&self, point: usize, frame: usize) -> Option<[f64; 3]> {
+        let p = if point < self.markers {
+            let m = self.take.markers.as_ref()?;
+            if !m.valid(frame, point) {
+                return None;
+            }
+            *m.positions.get(m.index(frame, point))?
+        } else {
+            *self.skeleton.get(frame * self.per_frame + point - self.markers)?
+        };
+        p.iter().all(|v| v.is_finite()).then(|| [p[0] as f64, p[1] as f64, p[2] as f64])
+    }
 }
 
 /// The error–K curve of every body an annotation of this take has (by name), up to the K that `kmax`
@@ -733,6 +834,7 @@ fn annotate(
                 })
                 .collect(),
             episodes: Vec::new(),
+            contacts: Vec::new(),
             frame: None,
             bound: None,
             bound_reason: None,

@@ -113,6 +113,22 @@ pub struct BodyAnnotation {
     /// Episodes of this body's motion sequence (empty when not asked for).
     #[serde(default)]
     pub episodes: Vec<EpisodeAnnotation>,
+    /// Where the body rests on the floor (a foot's stance: its start is the foot strike, its end the foot
+    /// off), in order; absent when it never does. From its points' speed and height
+    /// (`understand::contacts`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub contacts: Vec<ContactAnnotation>,
+}
+
+/// A stretch of frames `[start, end)`, 0-based, in which a body rests on the floor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct ContactAnnotation {
+    pub start: usize,
+    pub end: usize,
+    /// `start / frame_rate`, seconds.
+    pub start_time: f64,
+    /// `end / frame_rate`, seconds.
+    pub end_time: f64,
 }
 
 /// One segment: frames `[start, end)`, 0-based, with its fit and primitive.
@@ -261,6 +277,7 @@ mod tests {
                 threshold: Some(2.0),
             },
             bodies: vec![BodyAnnotation {
+                contacts: Vec::new(),
                 name: "LeftKnee".into(),
                 markers: vec!["LeftAnkle".into()],
                 model: "newton".into(),

@@ -106,6 +106,7 @@ fn fixed_body(take: &Take, name: &str, markers: Vec<String>, len: usize, b: usiz
         episodes.push(episode(rate, (g % 2) as u32, first.start, last.end, symbols));
     }
     BodyAnnotation {
+        contacts: Vec::new(),
         name: name.into(),
         markers,
         model: "linear".into(),
@@ -199,6 +200,7 @@ fn synthetic_annotation(take: &Take) -> Annotation {
     ];
     // Starts late, leaves a gap, overlaps (the later start covers), stops before the end.
     bodies.push(BodyAnnotation {
+        contacts: Vec::new(),
         name: "mixamorig:Hips".into(),
         markers: vec!["mixamorig:Hips".into()],
         model: "linear".into(),

@@ -481,6 +481,7 @@ mod tests {
 
     fn body(name: &str, segments: Vec<SegmentAnnotation>) -> BodyAnnotation {
         BodyAnnotation {
+            contacts: Vec::new(),
             name: name.into(),
             markers: vec![],
             model: "newton".into(),

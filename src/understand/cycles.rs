@@ -142,6 +142,7 @@ mod tests {
 
     fn body(name: &str, cuts: &[usize], symbols: &[u32]) -> BodyAnnotation {
         BodyAnnotation {
+            contacts: Vec::new(),
             name: name.into(),
             markers: vec![],
             model: "newton".into(),

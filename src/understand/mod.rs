@@ -10,6 +10,7 @@
 //! - [`activities`]: the level above episodes: stretches of the take where the same movements recur,
 //!   cut where behaviour changes (an exact penalised partition of per-window segment statistics), with
 //!   recurring activities sharing an id.
+//! - [`contacts`]: where a body rests on the floor (a foot's stance), from its points' speed and height.
 //! - [`vocabulary`]: the words of every label (primitives, episodes, whole-body intervals), at most 64
 //!   characters each.
 //! - [`text`]: the same code on text, where the spaces are the truth: how its accuracy is measured
@@ -19,6 +20,7 @@
 //! formats (`read`, `write`), and the command line.
 
 pub mod activities;
+pub mod contacts;
 pub mod cycles;
 pub mod episodes;
 pub mod primitives;

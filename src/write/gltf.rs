@@ -393,7 +393,7 @@ impl GltfDocument {
     ///   `body` for a body's episode and `episodes` (ids) for an activity. Every clip and marker name is
     ///   at most [`NAME_BYTES`] UTF-8 bytes (cut on a character boundary before the ` #n`), so that
     ///   tools with Blender's 63-byte names keep them whole and distinct.
-    /// - Each body's segments go to `extras.mocapseg.{body, segments, episodes}` of the joint node named
+    /// - Each body's segments go to `extras.mocapseg.{body, segments, episodes, contacts}` of the joint node named
     ///   like the body (BVH bodies are joints); a body with no such joint (marker-set bodies) gets an empty
     ///   node of its own at the scene's root, named `body:<name>`, whose extras also list its `markers`
     ///   and their `marker_nodes` (node indices; a label not found is left out). The body's segment
@@ -545,6 +545,7 @@ impl GltfDocument {
                 "body": body.name,
                 "segments": body.segments,
                 "episodes": body.episodes,
+                "contacts": body.contacts,
             });
             let mut names = std::collections::HashSet::new();
             let boundaries: serde_json::Map<String, serde_json::Value> = body

@@ -476,6 +476,7 @@ mod tests {
             bodies: bodies
                 .into_iter()
                 .map(|(name, markers, segments)| BodyAnnotation {
+                    contacts: Vec::new(),
                     name: name.into(),
                     markers: markers.into_iter().map(String::from).collect(),
                     model: "linear".into(),

@@ -65,6 +65,7 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
         }
         let total_error = segments.iter().map(|s| s.error).sum();
         annotated.push(BodyAnnotation {
+            contacts: Vec::new(),
             name,
             markers,
             model: "newton".into(),
