@@ -126,6 +126,29 @@ fn the_page_carries_the_analysis_the_poses_and_the_curves() {
     assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
     let total: usize = bodies.iter().map(|b| b["segments"].as_array().unwrap().len()).sum();
     assert_eq!(svg.matches("<rect class=\"seg\" data-body=").count(), total);
+    // and one contact bar per floor contact, at its frames (xia's angry walk plants both feet)
+    let mut contacts = 0;
+    for b in bodies {
+        for c in b["contacts"].as_array().into_iter().flatten() {
+            let at = format!(
+                "<rect class=\"contact\" data-body=\"{}\" data-start=\"{}\" data-end=\"{}\"",
+                b["name"].as_str().unwrap(),
+                c["start"],
+                c["end"]
+            );
+            assert!(svg.contains(&at), "no {at}");
+            contacts += 1;
+        }
+    }
+    assert!(contacts >= 2, "{contacts} contacts");
+    assert_eq!(svg.matches("<rect class=\"contact\"").count(), contacts);
+    // the rate as a person writes it: short, and the file's within single precision
+    let shown = svg.split(" frames @ ").nth(1).and_then(|t| t.split(" Hz").next()).unwrap();
+    let rate = segment["frame_rate"].as_f64().unwrap();
+    assert!(
+        shown.len() <= 10 && (shown.parse::<f64>().unwrap() - rate).abs() <= rate * 1e-7,
+        "{shown} Hz for {rate}"
+    );
     assert!(svg.trim_end().ends_with("</svg>"));
 
     // activities get their own SVG row, one box each (two of ours in place of what the analysis found)

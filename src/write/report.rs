@@ -323,7 +323,8 @@ pub fn symbol_colour(symbol: Option<u32>, index: usize) -> &'static str {
     }
 }
 
-/// The static timeline: one row per body with its segments (coloured by primitive), rows above for
+/// The static timeline: one row per body with its segments (coloured by primitive) and its floor
+/// contacts (a dark bar along the row's foot, `class="contact"`), rows above for
 /// whole-body episodes, activities and C3D events, and a time axis in seconds. Every box is a `<rect>`
 /// with the same `data-body`, `data-start`, `data-end` as the page's boxes, and a `<title>`.
 pub fn timeline_svg(take: &Take, a: &Annotation) -> Result<String> {
@@ -359,7 +360,7 @@ pub fn timeline_svg(take: &Take, a: &Annotation) -> Result<String> {
         "<text x=\"4\" y=\"16\" font-size=\"13\" font-weight=\"bold\">{} — {} frames @ {} Hz, {} bodies</text>",
         escape(&take.source.file_name),
         a.frames,
-        a.frame_rate,
+        crate::inspect::rate(a.frame_rate),
         a.bodies.len()
     );
     let y_of = |r: usize| 30.0 + r as f64 * (row_h + gap);
@@ -436,6 +437,23 @@ pub fn timeline_svg(take: &Take, a: &Annotation) -> Result<String> {
                 g.error_linf
             );
             rect(&mut o, "seg", &b.name, g.start, g.end, y_of(r), symbol_colour(g.symbol, i), &title);
+        }
+        // where it rests on the floor: a dark bar along the row's foot
+        for c in &b.contacts {
+            let _ = writeln!(
+                o,
+                "<rect class=\"contact\" data-body=\"{}\" data-start=\"{}\" data-end=\"{}\" x=\"{:.2}\" y=\"{:.1}\" width=\"{:.2}\" height=\"3\" fill=\"#202124\"><title>{}</title></rect>",
+                escape(&b.name),
+                c.start,
+                c.end,
+                x(c.start as f64),
+                y_of(r) + row_h - 3.0,
+                (x(c.end as f64) - x(c.start as f64)).max(0.5),
+                escape(&format!(
+                    "{} on the floor [{}, {}), {:.3}–{:.3} s",
+                    b.name, c.start, c.end, c.start_time, c.end_time
+                ))
+            );
         }
         r += 1;
     }
