@@ -9,8 +9,8 @@
 //! worked out here from the Take and the annotation by the naming rules `GltfDocument::annotate`
 //! documents, not read back from the file: the action names (take, then one per activity and episode
 //! occurrence), the timeline markers (one per activity start and per episode start, with their kind, and
-//! one per event), the pose markers (every body's segment starts, on the action of its bone or of its
-//! markers' objects), the strips, the skin's joint count, one bone's world position by the Take's own
+//! one per event), the pose markers (every body's segment starts and its floor contacts' starts and ends,
+//! on the action of its bone or of its markers' objects), the strips, the skin's joint count, one bone's world position by the Take's own
 //! forward kinematics (BVH) or a few markers' positions and visibility (C3D), each at three frames.
 //!
 //! The analysis finds no activities yet where the activity detection is not there; then two made-up
@@ -149,7 +149,30 @@ fn main() -> anyhow::Result<()> {
             let name =
                 if name.contains(&body.name) { name } else { cut(&format!("{} {name}", body.name), 63) };
             for owner in &owners {
-                pose_markers.push(json!({"owner": owner, "name": name, "frame": g.start}));
+                pose_markers.push(json!({"owner": owner, "name": name, "frame": g.start, "kind": "segment"}));
+            }
+        }
+        // Its contacts with the floor: `contact <n>` at each start, `lift <n>` at each end but the take's
+        // last (n from 1), named by the same rule, the body's name cut first so that " <n>" always fits.
+        let numbered_word = |word: &str, n: usize| -> String {
+            let suffix = format!(" {n}");
+            let stem = if format!("{word}{suffix}").contains(&body.name) {
+                word.to_string()
+            } else {
+                format!("{} {word}", body.name).trim().to_string()
+            };
+            format!("{}{suffix}", cut(&stem, 63 - suffix.len()))
+        };
+        for (n, c) in body.contacts.iter().enumerate().map(|(i, c)| (i + 1, c)) {
+            let mut marks = vec![("contact", c.start)];
+            if c.end != frames {
+                marks.push(("lift", c.end));
+            }
+            for (word, frame) in marks {
+                let name = numbered_word(word, n);
+                for owner in &owners {
+                    pose_markers.push(json!({"owner": owner, "name": name, "frame": frame, "kind": word}));
+                }
             }
         }
     }

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Real Blender on mocapseg's own output: builds examples/blender_expect.rs (release), writes an annotated
-# GLB (and the same take as .usda) with its EXPECT JSON for a BVH and a C3D sample shipped in samples/,
-# builds the extension zip (scripts/build_blender_extension.sh), and has scripts/test_blender.py --extension
-# install and enable that zip in Blender (bpy, .venv-blender from `scripts/setup.sh --blender`; a temporary
-# user directory) and import every file through the installed add-on's operator, as a user would. It
-# checks the scene rate (the BVH is 120.0048 Hz: fps 120), bone count, actions, timeline markers
-# (activities, events, episodes as an option), pose markers (segment boundaries on each body's action),
-# activity and episode strips and world positions against the EXPECT files.
+# GLB (and the same take as .usda) with its EXPECT JSON for two BVH samples (a run, and a 1064-frame walk
+# whose feet take turns on the floor) and a C3D sample shipped in samples/, builds the extension zip
+# (scripts/build_blender_extension.sh), and has scripts/test_blender.py --extension install and enable that
+# zip in Blender (bpy, .venv-blender from `scripts/setup.sh --blender`; a temporary user directory) and
+# import every file through the installed add-on's operator, as a user would. It checks the scene rate
+# (the BVHs are 120.0048 Hz: fps 120), bone count, actions, timeline markers
+# (activities, events, episodes as an option), pose markers (segment boundaries and floor contacts on each
+# body's action), activity and episode strips and world positions against the EXPECT files.
 # Prints test_blender.py's report and a last line with the check's total time; exits non-zero on failure.
 #   usage: scripts/check_blender.sh [OUT_DIR]   (default: a temporary directory, removed afterwards)
 set -euo pipefail
@@ -27,14 +28,20 @@ fi
 cargo build --release --quiet --example blender_expect
 zip=$(bash scripts/build_blender_extension.sh "$out/extension")
 pairs=()
-for input in samples/xia_angry_13_000.bvh samples/c3dorg-s03_gait-pig.c3d; do
+for input in samples/xia_angry_13_000.bvh samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh \
+  samples/c3dorg-s03_gait-pig.c3d; do
   stem=$(basename "${input%.*}")
   target/release/examples/blender_expect "$input" "$out/$stem.glb" "$out/$stem.expect.json" \
     "$out/$stem.usda" 2>/dev/null
+  # Every sample has feet on the floor: without contact pose markers expected, the check would hold none.
+  if ! grep -q '"kind": "contact"' "$out/$stem.expect.json"; then
+    echo "check_blender: $input: the EXPECT has no contact pose markers to check" >&2
+    exit 1
+  fi
   pairs+=("$out/$stem.glb" "$out/$stem.expect.json" "$out/$stem.usda" "$out/$stem.expect.json")
 done
 status=0
 "$py" scripts/test_blender.py --quiet --extension "$zip" "${pairs[@]}" || status=$?
-printf 'check_blender: %s in %d s (build, extension zip installed, 2 takes as GLB and USD imported through its operator and checked)\n' \
-  "$([ "$status" = 0 ] && echo OK || echo FAILED)" "$((SECONDS - start))"
+printf 'check_blender: %s in %d s (build, extension zip installed, %d takes as GLB and USD imported through its operator and checked)\n' \
+  "$([ "$status" = 0 ] && echo OK || echo FAILED)" "$((SECONDS - start))" "$((${#pairs[@]} / 4))"
 exit "$status"

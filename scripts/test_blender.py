@@ -38,10 +38,14 @@ is where Blender's importer puts t = f / rate once the scene rate is the source'
                marker of kind "episode" is expected only when the import asks for episode markers: the
                BLENDER heuristic's import does (--episode-markers), the others do not, so both ways are
                held to the file.
-  pose_markers [{"owner": str, "name": str, "frame": int}], optional: every body's segment boundaries;
-               owner is a bone (the pose markers are on its armature's take action, which every bone
-               shares) or a marker object (on that object's take action). Each such action must have
-               exactly these pose markers, and the scene timeline none of them.
+  pose_markers [{"owner": str, "name": str, "frame": int, "kind": str (optional)}], optional: every
+               body's segment boundaries (kind "segment") and floor contacts ("contact <n>" at a contact's
+               start, kind "contact"; "lift <n>" at its end, kind "lift"); owner is a bone (the pose
+               markers are on its armature's take action, which every bone shares) or a marker object (on
+               that object's take action). Each such action must have exactly these pose markers, and the
+               scene timeline none of them. Contact and lift markers are expected only when the import asks
+               for them: every import does (the script's default) but the FORTUNE heuristic's and the USD
+               import without episode markers, which pass contact_markers=False, so both ways are held.
   strips       [{"name": str, "frame_start": int, "frame_end": int}]: one per activity and episode clip; name is the
                clip's glTF animation name, frame_start its first frame, frame_end the last frame its keys
                cover (inclusive). Every object that carries the clip (the armature, or each marker object)
@@ -173,12 +177,14 @@ def wanted_markers(expect, episode_markers):
                   if m.get("kind") != "episode" or episode_markers)
 
 
-def check_pose_markers(expect, r, c, tag):
-    """Every expected pose marker on its owner's take action, and nothing else there."""
+def check_pose_markers(expect, r, c, tag, contact_markers):
+    """Every expected pose marker on its owner's take action, and nothing else there (contact and lift
+    markers only if `contact_markers`)."""
     if "pose_markers" not in expect:
         return
+    wanted = [p for p in expect["pose_markers"] if contact_markers or p.get("kind") not in ("contact", "lift")]
     by_action = {}
-    for p in expect["pose_markers"]:
+    for p in wanted:
         obj = None
         for name in r["armatures"]:
             if p["owner"] in bpy.data.objects[name].data.bones:
@@ -194,11 +200,18 @@ def check_pose_markers(expect, r, c, tag):
         have = {(m.frame, m.name) for m in bpy.data.actions[action_name].pose_markers}
         c.check(have == want, "%s: action %r: pose markers %s, expected %s (missing %s, extra %s)"
                 % (tag, action_name, len(have), len(want), sorted(want - have)[:5], sorted(have - want)[:5]))
-    c.check(len(r.get("pose_markers", [])) >= len(expect["pose_markers"]),
+    c.check(len(r.get("pose_markers", [])) >= len(wanted),
             "%s: %d pose markers reported, expected at least %d"
-            % (tag, len(r.get("pose_markers", [])), len(expect["pose_markers"])))
+            % (tag, len(r.get("pose_markers", [])), len(wanted)))
+    # The report names the object (the armature for a bone's body, whose bone is the body's name).
+    owner = lambda p: p["body"] if p["owner"] in r["armatures"] else p["owner"]  # noqa: E731
+    for kind in ("contact", "lift"):
+        want = {(p["owner"], p["name"], p["frame"]) for p in wanted if p.get("kind") == kind}
+        have = {(owner(p), p["name"], p["frame"]) for p in r.get("pose_markers", []) if p.get("kind") == kind}
+        c.check(have == want, "%s: %d %s pose markers reported, expected %d (missing %s, extra %s)"
+                % (tag, len(have), kind, len(want), sorted(want - have)[:3], sorted(have - want)[:3]))
     timeline = {m.name for m in bpy.context.scene.timeline_markers}
-    stray = [p["name"] for p in expect["pose_markers"] if cut(p["name"]) in timeline]
+    stray = [p["name"] for p in wanted if cut(p["name"]) in timeline]
     c.check(not stray, "%s: segment boundaries on the scene timeline: %s" % (tag, stray[:5]))
 
 
@@ -274,7 +287,7 @@ def import_file(path, **options):
 def check_usd_file(usda, expect, c, tag, episode_markers):
     """A .usda through bpy.ops.wm.usd_import and the script: what USD carries (see the module doc)."""
     reset_scene()
-    r = import_file(usda, episode_markers=episode_markers)
+    r = import_file(usda, episode_markers=episode_markers, contact_markers=episode_markers)
     scene = bpy.context.scene
     for w in r["warnings"]:
         print("%s: warning: %s" % (tag, w))
@@ -289,14 +302,16 @@ def check_usd_file(usda, expect, c, tag, episode_markers):
                   if m.get("kind") == "activity" or (m.get("kind") == "episode" and episode_markers))
     c.check(have == want, "%s: markers %s, expected %s" % (tag, have[:6], want[:6]))
     if expect["bones"]:
-        check_pose_markers(expect, r, c, tag)
+        check_pose_markers(expect, r, c, tag, contact_markers=episode_markers)
     return 0
 
 
 def check_file(glb, expect, heuristic, c, tag):
     reset_scene()
     episode_markers = heuristic == "BLENDER"
-    r = import_file(glb, bone_heuristic=heuristic, episode_markers=episode_markers)
+    contact_markers = heuristic != "FORTUNE"
+    options = {} if contact_markers else {"contact_markers": False}  # on by default: the default is held too
+    r = import_file(glb, bone_heuristic=heuristic, episode_markers=episode_markers, **options)
     scene = bpy.context.scene
     tol = expect.get("tolerance_m", 1e-4)
     for w in r["warnings"]:
@@ -334,7 +349,7 @@ def check_file(glb, expect, heuristic, c, tag):
     have = sorted((m.frame, m.name) for m in scene.timeline_markers)
     want = wanted_markers(expect, episode_markers)
     c.check(have == want, "%s: markers %s, expected %s" % (tag, have, want))
-    check_pose_markers(expect, r, c, tag)
+    check_pose_markers(expect, r, c, tag, contact_markers)
 
     # Episode strips, on every object that carries episodes.
     carriers = [bpy.data.objects[n] for n in r["objects"] if episode_strips(bpy.data.objects[n])]
@@ -425,6 +440,16 @@ def check_units(c):
     c.check(mocapseg_import.pose_marker_name("LeftKnee", "3 LeftKnee swings back") == "3 LeftKnee swings back"
             and mocapseg_import.pose_marker_name("pelvis", "2 s4") == "pelvis 2 s4",
             "pose_marker_name: the body's name in front only when the name lacks it")
+    cn = mocapseg_import.contact_marker_name
+    long_body = "é" * 40  # 80 bytes: cut to 30 characters so that " 12" fits in 63 bytes
+    c.check(cn("LeftFoot", "contact", 1) == "LeftFoot contact 1" and cn("", "lift", 2) == "lift 2"
+            and cn(long_body, "lift", 12) == "é" * 30 + " 12",
+            "contact_marker_name: %r %r" % (cn("LeftFoot", "contact", 1), cn(long_body, "lift", 12)))
+    entries = mocapseg_import.contact_entries("RightFoot", [{"start": 0, "end": 30}, {"start": 90, "end": 140}],
+                                              140)
+    c.check(entries == [("RightFoot contact 1", 0, "contact"), ("RightFoot lift 1", 30, "lift"),
+                        ("RightFoot contact 2", 90, "contact")],
+            "contact_entries: no lift at the take's end (140 frames): %s" % (entries,))
     with tempfile.TemporaryDirectory() as tmp:
         usda = os.path.join(tmp, "t.usda")
         with open(usda, "w", encoding="utf-8") as fh:

@@ -1,6 +1,7 @@
 """Imports a mocapseg glTF/GLB or USD (.usda) into Blender with its annotation: the source frame rate,
 timeline markers at activity starts, C3D events and (an option) episode starts, pose markers at every
-body's segment boundaries on that body's action, and an NLA strip per activity and episode clip.
+body's segment boundaries and floor contacts on that body's action, and an NLA strip per activity and
+episode clip.
 
 Blender's glTF importer creates the armature (or marker objects) and one Action per glTF animation, but it
 assumes the scene's frame rate, ignores animation extras and makes no timeline markers. This script does
@@ -18,6 +19,12 @@ Blender) and relies on what mocapseg's glTF writer puts there:
   marker, with the body's name in front when the name lacks it ("3 LeftKnee swings back, slowing",
   "pelvis 2 s4"), at round(seconds * rate). They show in the Action editor (View > Show Pose Markers), not
   on the scene timeline;
+- the same node's `extras.mocapseg.contacts` = [{start, end, start_time, end_time}]: where the body rests on
+  the floor, take frames [start, end) (a foot's stance). Each becomes two more pose markers on the same
+  action: "contact <n>" at frame start (the foot strike) and "lift <n>" at frame end (the foot off), n
+  counting the body's contacts from 1, named by the same rule ("LeftFoot contact 1", at most 63 bytes, the
+  body's name cut first so the number stays); no lift where end is the take's frame count (the take stops
+  with the body down). `--no-contact-markers` (the operator's "Contact Markers" box) leaves them out;
 - `animations[1..]` with `extras.mocapseg.clip` = {id, label, start_frame, end_frame, start_time, end_time}
   (or those keys directly in `extras.mocapseg`): episode clips over take frames [start_frame, end_frame),
   whose keys are windows of the take's own keys. A strip starts at start_time (else start_frame) and lasts
@@ -28,14 +35,15 @@ use this script, not File > Import > glTF, for an annotated file.
 
 USD (.usda written by mocapseg): bpy.ops.wm.usd_import makes the armature (or the points) and its action;
 the annotation is read from the layer's customLayerData.mocapseg.annotation (the .usda text is parsed here:
-Blender's Python has no pxr module). The same timeline and pose markers are made (pose markers on the
+Blender's Python has no pxr module). The same timeline and pose markers (segment boundaries from the
+document's segments, contacts from its bodies' `contacts`) are made (pose markers on the
 armature's action; a marker-only take has no per-body action in Blender's USD import, so none there), and
 the rate comes from timeCodesPerSecond. USD has no clips: no strips.
 
 Three ways to run it:
   blender --python scripts/blender/mocapseg_import.py -- FILE.glb      (Blender opens with the take)
-  python scripts/blender/mocapseg_import.py FILE.glb|FILE.usda [--episode-markers] [--save OUT.blend]
-      [--json]                                                         (the bpy module)
+  python scripts/blender/mocapseg_import.py FILE.glb|FILE.usda [--episode-markers] [--no-contact-markers]
+      [--save OUT.blend] [--json]                                      (the bpy module)
   File > Import > mocapseg glTF (.glb/.gltf), once installed as an add-on (this file) or as an extension
   (scripts/blender/ with blender_manifest.toml and __init__.py).
 From Python: `import_annotated(path) -> dict` (see its docstring).
@@ -350,22 +358,51 @@ def pose_marker_name(body, name):
     return cut_name(name if body and body in name else ("%s %s" % (body, name)).strip())
 
 
+def contact_marker_name(body, word, n):
+    """A contact's pose-marker name, `<body> contact <n>` or `<body> lift <n>` (word "contact" or "lift", n
+    from 1): pose_marker_name's rule (the body's name in front when the name lacks it, at most 63 bytes), but
+    the name is cut before " <n>" so that the number always survives and a body's contacts stay distinct."""
+    name = "%s %d" % (word, n)
+    suffix = " %d" % n
+    stem = word if body and body in name else ("%s %s" % (body, word)).strip()
+    return cut_name(stem, 63 - len(suffix)) + suffix
+
+
+def contact_entries(body, contacts, frames):
+    """[(name, frame, kind)] of a body's contacts (annotation `contacts`: [{start, end, ...}], frames
+    [start, end) of the take): `contact <n>` at each start (the foot strike) and `lift <n>` at each end (the
+    foot off), n counting the body's contacts from 1; no lift at an end equal to the take's frame count
+    `frames` (None: unknown), where the take stops with the body still down. Entries without integer
+    frames are skipped."""
+    out = []
+    for n, c in enumerate(contacts if isinstance(contacts, list) else [], 1):
+        c = _dict(c)
+        start, end = c.get("start"), c.get("end")
+        if isinstance(start, int) and not isinstance(start, bool):
+            out.append((contact_marker_name(body, "contact", n), start, "contact"))
+        if isinstance(end, int) and not isinstance(end, bool) and end != frames:
+            out.append((contact_marker_name(body, "lift", n), end, "lift"))
+    return out
+
+
 def body_markers(doc):
-    """[(node name, body, {marker name: seconds}, is_joint, [marker node names])] of every node whose extras
-    carry segment-boundary markers."""
+    """[(node name, body, {marker name: seconds}, is_joint, [marker node names], [contacts])] of every node
+    whose extras carry segment-boundary markers (contacts: extras.mocapseg.contacts, [] without)."""
     nodes = doc.get("nodes") if isinstance(doc.get("nodes"), list) else []
     out = []
     for node in nodes:
         node = _dict(node)
         extras = _dict(node.get("extras"))
         marks = _dict(extras.get("markers"))
-        if not marks:
-            continue
         meta = _dict(extras.get("mocapseg"))
+        if not marks and not meta.get("contacts"):
+            continue
         body = meta.get("body") if isinstance(meta.get("body"), str) else str(node.get("name", ""))
         members = [_dict(nodes[i]).get("name") for i in meta.get("marker_nodes") or []
                    if isinstance(i, int) and 0 <= i < len(nodes)]
-        out.append((str(node.get("name", "")), body, marks, "joint" in meta, [m for m in members if m]))
+        contacts = meta.get("contacts") if isinstance(meta.get("contacts"), list) else []
+        out.append((str(node.get("name", "")), body, marks, "joint" in meta, [m for m in members if m],
+                    contacts))
     return out
 
 
@@ -429,15 +466,16 @@ def read_usda_annotation(path):
 
 
 def _add_pose_markers(action, entries):
+    """Adds (name, frame, kind) entries as pose markers of `action`; [(name made, frame, kind)]."""
     made = []
-    for name, frame in entries:
+    for name, frame, kind in entries:
         m = action.pose_markers.new(name)
         m.frame = frame
-        made.append((m.name, frame))
+        made.append((m.name, frame, kind))
     return made
 
 
-def import_usd_annotated(path, episode_markers=False):
+def import_usd_annotated(path, episode_markers=False, contact_markers=True):
     """Imports a mocapseg .usda into the context scene with bpy.ops.wm.usd_import, then applies the
     annotation found in its customLayerData (see the module doc). Returns the same dict as
     import_annotated (strips empty)."""
@@ -499,10 +537,12 @@ def import_usd_annotated(path, episode_markers=False):
                     n += 1
                     mk = "%s #%d" % (base, n)
                 seen.add(mk)
-                todo.append((pose_marker_name(name, mk), g.get("start", 0)))
-            for made, frame in _add_pose_markers(action, todo):
+                todo.append((pose_marker_name(name, mk), g.get("start", 0), "segment"))
+            if contact_markers:
+                todo += contact_entries(name, body.get("contacts"), frames if isinstance(frames, int) else None)
+            for made, frame, kind in _add_pose_markers(action, todo):
                 pose_markers.append({"owner": arm.name, "body": name, "action": action.name, "name": made,
-                                     "frame": frame})
+                                     "frame": frame, "kind": kind})
     return {
         "file": path, "rate": rate, "fps": scene.render.fps, "fps_base": scene.render.fps_base,
         "frame_start": scene.frame_start, "frame_end": scene.frame_end,
@@ -512,10 +552,11 @@ def import_usd_annotated(path, episode_markers=False):
     }
 
 
-def import_annotated(path, bone_heuristic="BLENDER", episode_markers=False):
+def import_annotated(path, bone_heuristic="BLENDER", episode_markers=False, contact_markers=True):
     """Imports the glTF/GLB (or .usda: see import_usd_annotated) at `path` into the context scene (Blender's
     importers only import there) with its annotation. `bone_heuristic`: "BLENDER" (default), "TEMPERANCE"
     or "FORTUNE" (see the module doc). `episode_markers`: timeline markers at episode starts too.
+    `contact_markers`: pose markers at every body's contacts with the floor (default; see the module doc).
 
     Returns a dict:
       file, rate (Hz), fps, fps_base, frame_start, frame_end,
@@ -523,7 +564,8 @@ def import_annotated(path, bone_heuristic="BLENDER", episode_markers=False):
       actions: the Blender Action of each glTF animation, in file order (None if it animated nothing);
       markers: [{name, source_name, seconds, frame, kind}] as created in scene.timeline_markers (name is
         source_name cut to Blender's 63 bytes; kind "activity", "episode", "event" or None);
-      pose_markers: [{owner, body, action, name, frame}]: the segment boundaries made pose markers;
+      pose_markers: [{owner, body, action, name, frame, kind}]: the pose markers made, kind "segment" (a
+        segment boundary), "contact" or "lift" (a contact's start or end);
       strips: [{object, track, name, action, frame_start, frame_end}] of the episode NLA strips;
       warnings: [str] (missing metadata, an importer that placed keys unexpectedly, ...).
     Raises MocapsegImportError for a file it cannot use.
@@ -532,7 +574,7 @@ def import_annotated(path, bone_heuristic="BLENDER", episode_markers=False):
         raise MocapsegImportError("bone_heuristic %r, expected one of %s"
                                   % (bone_heuristic, ", ".join(HEURISTICS)))
     if path.lower().endswith(".usda"):
-        return import_usd_annotated(path, episode_markers=episode_markers)
+        return import_usd_annotated(path, episode_markers=episode_markers, contact_markers=contact_markers)
     path = os.path.abspath(path)
     doc = read_gltf_json(path)
     anims = animations(doc)
@@ -630,27 +672,33 @@ def import_annotated(path, bone_heuristic="BLENDER", episode_markers=False):
     if "mocapseg" in extras0:
         scene["mocapseg_annotation"] = json.dumps(extras0["mocapseg"])
 
-    # Segment boundaries: pose markers on the action that animates each body.
+    # Segment boundaries and contacts: pose markers on the action that animates each body.
     take_actions = {obj.name: (obj, action) for obj, action, _ in stash.get(names[0], [])} if names else {}
+    take_frames = _dict(scene_meta(doc).get("take")).get("frames")
+    if not isinstance(take_frames, int):
+        take_frames = _dict(extras0.get("mocapseg")).get("frames")
+    take_frames = take_frames if isinstance(take_frames, int) else None
     pose_markers = []
-    for node, body, marks, is_joint, members in body_markers(doc):
+    for node, body, marks, is_joint, members, contacts in body_markers(doc):
         owners = []
         if is_joint:
             owners = [(o, a) for o, a in take_actions.values() if o.type == "ARMATURE" and node in o.data.bones]
         else:
             owners = [take_actions[m] for m in members if m in take_actions]
         if not owners:
-            warnings.append("%s: body %r has segment markers but no imported action; no pose markers"
+            warnings.append("%s: body %r has segment or contact markers but no imported action; no pose markers"
                             % (path, body))
             continue
         todo = []
         for name, seconds in sorted(marks.items(), key=lambda kv: (kv[1] if _number(kv[1]) else 0.0, kv[0])):
             if _number(seconds):
-                todo.append((pose_marker_name(body, name), frame_of(seconds, rate)))
+                todo.append((pose_marker_name(body, name), frame_of(seconds, rate), "segment"))
+        if contact_markers:
+            todo += contact_entries(body, contacts, take_frames)
         for obj, action in owners:
-            for made, frame in _add_pose_markers(action, todo):
+            for made, frame, kind in _add_pose_markers(action, todo):
                 pose_markers.append({"owner": obj.name, "body": body, "action": action.name, "name": made,
-                                     "frame": frame})
+                                     "frame": frame, "kind": kind})
 
     strips = []
     clips = []
@@ -721,6 +769,9 @@ class IMPORT_SCENE_OT_mocapseg_gltf(bpy.types.Operator, ImportHelper):
     episode_markers: bpy.props.BoolProperty(
         name="Episode Markers", default=False,
         description="Timeline markers at episode starts too (activities and events always get one)")
+    contact_markers: bpy.props.BoolProperty(
+        name="Contact Markers", default=True,
+        description="Pose markers where each body touches the floor (contact <n>) and leaves it (lift <n>)")
     bone_heuristic: bpy.props.EnumProperty(
         name="Bone Dir",
         items=(("BLENDER", "Blender", "Bones keep their joints' rest orientation: curves show the file's"),
@@ -732,7 +783,7 @@ class IMPORT_SCENE_OT_mocapseg_gltf(bpy.types.Operator, ImportHelper):
     def execute(self, context):
         try:
             r = import_annotated(self.filepath, bone_heuristic=self.bone_heuristic,
-                                 episode_markers=self.episode_markers)
+                                 episode_markers=self.episode_markers, contact_markers=self.contact_markers)
         except MocapsegImportError as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
@@ -770,6 +821,8 @@ def main(argv):
                                 description="Import a mocapseg glTF/GLB into Blender with its annotation.")
     p.add_argument("file", help=".glb, .gltf or .usda written by mocapseg")
     p.add_argument("--episode-markers", action="store_true", help="timeline markers at episode starts too")
+    p.add_argument("--no-contact-markers", dest="contact_markers", action="store_false",
+                   help="no pose markers at the bodies' floor contacts (contact <n>, lift <n>)")
     p.add_argument("--bone-heuristic", choices=HEURISTICS, default="BLENDER")
     p.add_argument("--save", metavar="OUT.blend", help="save the scene as a .blend afterwards")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -779,7 +832,7 @@ def main(argv):
         bpy.ops.wm.read_factory_settings(use_empty=True)
     try:
         r = import_annotated(args.file, bone_heuristic=args.bone_heuristic,
-                             episode_markers=args.episode_markers)
+                             episode_markers=args.episode_markers, contact_markers=args.contact_markers)
     except (MocapsegImportError, OSError) as e:
         print("mocapseg_import: %s" % e, file=sys.stderr)
         return 1
