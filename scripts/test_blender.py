@@ -182,7 +182,8 @@ def check_pose_markers(expect, r, c, tag, contact_markers):
     markers only if `contact_markers`)."""
     if "pose_markers" not in expect:
         return
-    wanted = [p for p in expect["pose_markers"] if contact_markers or p.get("kind") not in ("contact", "lift")]
+    wanted = [p for p in expect["pose_markers"]
+              if contact_markers or p.get("kind") not in ("contact", "lift")]
     by_action = {}
     for p in wanted:
         obj = None
@@ -445,8 +446,8 @@ def check_units(c):
     c.check(cn("LeftFoot", "contact", 1) == "LeftFoot contact 1" and cn("", "lift", 2) == "lift 2"
             and cn(long_body, "lift", 12) == "é" * 30 + " 12",
             "contact_marker_name: %r %r" % (cn("LeftFoot", "contact", 1), cn(long_body, "lift", 12)))
-    entries = mocapseg_import.contact_entries("RightFoot", [{"start": 0, "end": 30}, {"start": 90, "end": 140}],
-                                              140)
+    entries = mocapseg_import.contact_entries(
+        "RightFoot", [{"start": 0, "end": 30}, {"start": 90, "end": 140}], 140)
     c.check(entries == [("RightFoot contact 1", 0, "contact"), ("RightFoot lift 1", 30, "lift"),
                         ("RightFoot contact 2", 90, "contact")],
             "contact_entries: no lift at the take's end (140 frames): %s" % (entries,))

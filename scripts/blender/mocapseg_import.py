@@ -539,7 +539,8 @@ def import_usd_annotated(path, episode_markers=False, contact_markers=True):
                 seen.add(mk)
                 todo.append((pose_marker_name(name, mk), g.get("start", 0), "segment"))
             if contact_markers:
-                todo += contact_entries(name, body.get("contacts"), frames if isinstance(frames, int) else None)
+                take_frames = frames if isinstance(frames, int) else None
+                todo += contact_entries(name, body.get("contacts"), take_frames)
             for made, frame, kind in _add_pose_markers(action, todo):
                 pose_markers.append({"owner": arm.name, "body": name, "action": action.name, "name": made,
                                      "frame": frame, "kind": kind})
@@ -686,8 +687,8 @@ def import_annotated(path, bone_heuristic="BLENDER", episode_markers=False, cont
         else:
             owners = [take_actions[m] for m in members if m in take_actions]
         if not owners:
-            warnings.append("%s: body %r has segment or contact markers but no imported action; no pose markers"
-                            % (path, body))
+            warnings.append("%s: body %r has segment or contact markers but no imported action; no pose "
+                            "markers" % (path, body))
             continue
         todo = []
         for name, seconds in sorted(marks.items(), key=lambda kv: (kv[1] if _number(kv[1]) else 0.0, kv[0])):
