@@ -48,15 +48,20 @@ try {
         episode: [document.querySelectorAll(".episode").length,
           (wb.episodes || []).length + a.bodies.reduce((s, b) => s + (b.episodes || []).length, 0)],
         activity: [document.querySelectorAll(".activity").length, (wb.activities || []).length],
-        attrs: [...document.querySelectorAll(".seg, .episode, .activity")].every((e) =>
+        contact: [document.querySelectorAll(".contact").length, a.bodies.reduce((s, b) => s + (b.contacts || []).length, 0)],
+        attrs: [...document.querySelectorAll(".seg, .episode, .activity, .contact")].every((e) =>
           e.dataset.body !== undefined && /^\d+$/.test(e.dataset.start) && /^\d+$/.test(e.dataset.end) && +e.dataset.start < +e.dataset.end),
         bodies: a.bodies.length,
+        rate: [(document.body.innerText.match(/frames @ ([0-9.]+) Hz/) || [])[1], a.frame_rate],
       };
     });
-    for (const k of ["seg", "episode", "activity"]) {
+    for (const k of ["seg", "episode", "activity", "contact"]) {
       if (counts[k][0] !== counts[k][1]) fail(name, `${counts[k][0]} .${k} boxes, the annotation has ${counts[k][1]}`);
     }
     if (counts.seg[1] === 0) fail(name, "no segment at all");
+    // the rate as a person writes it: short, and the file's within single precision
+    const [shown, rate] = counts.rate;
+    if (!shown || shown.length > 10 || Math.abs(+shown - rate) > rate * 1e-7) fail(name, `rate shown as ${shown} for ${rate}`);
     if (!counts.attrs) fail(name, "a box lacks data-body/data-start/data-end");
 
     // seek() moves the highlighted segment: the body with the most segments, from its first to its last
@@ -157,7 +162,7 @@ try {
 
     if (errors.length) fail(name, `console errors: ${errors.slice(0, 3).join(" | ")}`);
     if (requests.length) fail(name, `network requests: ${requests.slice(0, 3).join(" | ")}`);
-    console.log(`report ${name}: ${counts.seg[0]} segment, ${counts.episode[0]} episode, ${counts.activity[0]} activity boxes over ${counts.bodies} bodies; ` +
+    console.log(`report ${name}: ${counts.seg[0]} segment, ${counts.episode[0]} episode, ${counts.activity[0]} activity, ${counts.contact[0]} contact boxes over ${counts.bodies} bodies; ` +
       `seek moved ${moved.want0} -> ${moved.want1}; click -> frame ${after.frame}; WebGL ${gl.w}x${gl.h}, ${gl.differ} drawn pixels; played to frame ${playedTo}; ` +
       `${errors.length} console errors, ${requests.length} requests; ${shot}`);
     await page.close();

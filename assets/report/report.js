@@ -1,10 +1,15 @@
 // mocapseg report page: plays the take (three.js), draws the timeline and the plots from the JSON the
 // writer inlined (src/write/report.rs), and keeps one cursor for all of them.
-// DOM contract: .seg / .episode / .activity boxes with data-body, data-start, data-end (0-based frames,
+// DOM contract: .seg / .episode / .activity / .contact boxes with data-body, data-start, data-end (0-based frames,
 // half-open); window.mocapseg = {annotation, seek(frame), frame()}.
 (function () {
   "use strict";
   const D = JSON.parse(document.getElementById("mocapseg-data").textContent);
+  // a rate as a person writes it (as `inspect` prints it): the fewest decimals that keep it within 1e-7
+  const rateText = (hz) => {
+    for (let d = 0; d <= 9; d++) if (Math.abs(+hz.toFixed(d) - hz) <= Math.abs(hz) * 1e-7) return hz.toFixed(d);
+    return String(hz);
+  };
   const A = D.annotation;
   const N = Math.max(1, A.frames);
   const RATE = A.frame_rate > 0 ? A.frame_rate : 1;
@@ -30,7 +35,7 @@
   const header = el("header", {}, body);
   el("h1", {}, header, D.take.name);
   el("span", { class: "meta" }, header,
-    `${D.take.format.toUpperCase()} · ${A.frames} frames @ ${RATE} Hz (${fmt(A.frames / RATE, 2)} s) · ${A.bodies.length} bodies · model ${A.settings.model}, solver ${A.settings.solver}` +
+    `${D.take.format.toUpperCase()} · ${A.frames} frames @ ${rateText(RATE)} Hz (${fmt(A.frames / RATE, 2)} s) · ${A.bodies.length} bodies · model ${A.settings.model}, solver ${A.settings.solver}` +
     (A.settings.bound !== undefined ? ` ${A.settings.bound}` : "") + (A.settings.segments !== undefined ? ` K=${A.settings.segments}` : ""));
   const top = el("div", { id: "top" }, body);
   const view = el("div", { id: "view" }, top);
@@ -114,6 +119,8 @@
         `${b.name} · segment ${i + 1}/${b.segments.length}\n${g.label ? "primitive " + g.symbol + ": " + g.label + "\n" : ""}${span(g.start, g.end)}\nerror ${sci(g.error)} m² (sum) · L∞ ${fmt(1000 * g.error_linf, 2)} mm`)));
     for (const [i, e] of (b.episodes || []).entries())
       box(tr, "episode", b.name, e.start, e.end, colour(e.id, i), `${b.name} episode ${e.id}: ${e.label}\n${span(e.start, e.end)}`);
+    for (const [i, c] of (b.contacts || []).entries())
+      box(tr, "contact", b.name, c.start, c.end, "#202124", `${b.name} on the floor (contact ${i + 1}/${b.contacts.length})\n${span(c.start, c.end)}`);
   });
   const axis = el("div", { id: "axis" }, tl);
   const cursor = el("div", { id: "cursor" }, tl);
