@@ -5,6 +5,9 @@ about real captures. Prints tables and one summary line with three figures:
 1. Gait events (C3D files in ../shared/data/c3d that carry foot-strike / foot-off events): the fraction of
    events within +-2 frames of a key frame (segment boundary) of that foot's body, against evenly spaced key
    frames of the same count and against the exact expected hit rate of uniformly random key frames.
+1c. The same events against the starts and ends of the floor contacts (`contacts` in `segment --json`, the
+   defaults) of the bodies holding that side's foot markers, against the exact chance of as many random
+   frames; reported apart for the two takes the contacts' speed was chosen on (CONTACT_TUNED) and the rest.
 2. Known cuts (BVH clips of different actions on one skeleton, concatenated A B A B): precision, recall and F
    of episode boundaries within +-0.25 s of the true cuts, and whether the repeats of a clip get the same
    episode ids. Whole-body episodes are cycles (one stride, one kick) by default, so most of their
