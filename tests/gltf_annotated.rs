@@ -194,6 +194,13 @@ fn check(take: &Take, annotation: &Annotation, mode: ClipMode, name: &str) -> Pa
             serde_json::from_value(extras["mocapseg"]["segments"].clone()).unwrap();
         assert_eq!(segments, body.segments);
         assert_eq!(extras["mocapseg"]["body"], json!(body.name));
+        // its floor contacts beside them, as the annotation has them
+        assert_eq!(
+            extras["mocapseg"]["contacts"],
+            json!(body.contacts),
+            "{name}: body {} contacts",
+            body.name
+        );
         // The body's segment boundaries: its own markers, `<k> <label>` at each segment's start.
         let own: BTreeMap<String, f64> = serde_json::from_value(extras["markers"].clone()).unwrap();
         let mut seen = HashMap::new();

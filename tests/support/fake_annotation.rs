@@ -10,8 +10,8 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use mocapseg::Take;
 use mocapseg::annotation::{
-    ActivityAnnotation, Annotation, BodyAnnotation, EpisodeAnnotation, SegmentAnnotation, SequenceAnnotation,
-    Settings, VERSION,
+    ActivityAnnotation, Annotation, BodyAnnotation, ContactAnnotation, EpisodeAnnotation, SegmentAnnotation,
+    SequenceAnnotation, Settings, VERSION,
 };
 
 /// Bodies of the take: `(name, markers)`.
@@ -64,8 +64,25 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
             start = end;
         }
         let total_error = segments.iter().map(|s| s.error).sum();
+        // every other body rests on the floor over its second and last segments
+        let contacts = if annotated.len() % 2 == 0 && segments.len() >= 3 {
+            [1, segments.len() - 1]
+                .iter()
+                .map(|&k| {
+                    let g: &SegmentAnnotation = &segments[k];
+                    ContactAnnotation {
+                        start: g.start,
+                        end: g.end,
+                        start_time: g.start_time,
+                        end_time: g.end_time,
+                    }
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         annotated.push(BodyAnnotation {
-            contacts: Vec::new(),
+            contacts,
             name,
             markers,
             model: "newton".into(),
