@@ -2,69 +2,30 @@
 //! counts off by one, words and non-finite numbers in place of values. Every case must come back as `Ok`
 //! (with arrays that fit the counts) or as an error that names a line; never a panic (`catch_unwind`).
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use mocapseg::Error;
 use mocapseg::read::acclaim;
 
+#[path = "support/malformed.rs"]
+mod malformed;
+use malformed::{Expect, Holds, Position, Rng};
+
 fn data(name: &str) -> Option<Vec<u8>> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/asfamc").join(name);
-    match std::fs::read(&p) {
-        Ok(b) => Some(b),
-        Err(_) => {
-            eprintln!("skipping: {} is absent", p.display());
-            None
-        }
-    }
+    malformed::shared_file("asfamc", name).map(|(_, b)| b)
 }
 
-/// Reads an ASF (and an AMC with it); fails on a panic, an error naming no line, or arrays that do not fit.
-/// Returns whether it was refused.
+/// A refusal names the ASF or the AMC and a line; an Ok take holds a skeleton that fits its counts.
+const EXPECT: Expect =
+    Expect { files: &["s.asf", "s_01.amc"], position: Position::Line, holds: Holds::Skeleton };
+
+/// Reads an ASF (and an AMC with it) under the shared harness (`tests/support/malformed.rs`); returns
+/// whether it was refused.
 fn check(asf: &[u8], amc: Option<&[u8]>, what: &str) -> bool {
-    let (pa, pm) = (PathBuf::from("s.asf"), PathBuf::from("s_01.amc"));
-    let r = catch_unwind(AssertUnwindSafe(|| match amc {
-        Some(m) => acclaim::read_amc(&pa, asf, &pm, m),
-        None => acclaim::read_asf(&pa, asf),
-    }));
-    match r {
-        Err(_) => panic!("reader panicked on {what}"),
-        Ok(Ok(take)) => {
-            let sk = take.skeleton.as_ref().expect("skeleton");
-            let n = take.frames * sk.joints.len();
-            assert_eq!((sk.translations.len(), sk.rotations.len()), (n, n), "{what}");
-            for (i, j) in sk.joints.iter().enumerate() {
-                assert!(j.parent.is_none_or(|p| p < i), "{what}: joint order");
-            }
-            assert!(sk.rotations.iter().all(|q| q.coords.iter().all(|v| v.is_finite())), "{what}: finite");
-            false
-        }
-        Ok(Err(e)) => {
-            let ok = match &e {
-                Error::Parse { place: mocapseg::Place::Line(l), .. } => *l >= 1,
-                Error::Limit { message, .. } | Error::Unsupported { message, .. } => {
-                    message.starts_with("line ")
-                }
-                _ => false,
-            };
-            assert!(ok, "{what}: error names no line: {e}");
-            assert!(!e.to_string().contains('\n'), "{what}: {e}");
-            true
-        }
-    }
-}
-
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
+    let (pa, pm) = (Path::new("s.asf"), Path::new("s_01.amc"));
+    malformed::check(&EXPECT, what, || match amc {
+        Some(m) => acclaim::read_amc(pa, asf, pm, m),
+        None => acclaim::read_asf(pa, asf),
+    })
 }
 
 #[test]
@@ -80,17 +41,7 @@ fn asf_truncations_garbage_and_flips() {
     // Cut anywhere before the end of the hierarchy, a bone is missing from it or unfinished.
     assert!(refused > starts.len() / 2, "{refused} of {}", starts.len());
     for _ in 0..200 {
-        let mut m = asf.clone();
-        let at = rng.below(m.len());
-        let junk: Vec<u8> = (0..1 + rng.below(8)).map(|_| rng.next() as u8).collect();
-        m.splice(at..at, junk);
-        check(&m, None, &format!("ASF garbage at {at}"));
-        let mut m = asf.clone();
-        for _ in 0..1 + rng.below(4) {
-            let i = rng.below(m.len());
-            m[i] ^= 1 << rng.below(8);
-        }
-        check(&m, None, "ASF flipped bytes");
+        rng.garbage_and_flips(&asf, "ASF", |m, what| check(m, None, what));
     }
 }
 
@@ -103,17 +54,7 @@ fn amc_truncations_counts_words_and_flips() {
     for _ in 0..100 {
         let cut = rng.below(amc.len());
         check(&asf, Some(&amc[..cut]), &format!("AMC cut at byte {cut}"));
-        let mut m = amc.clone();
-        let at = rng.below(m.len());
-        let junk: Vec<u8> = (0..1 + rng.below(8)).map(|_| rng.next() as u8).collect();
-        m.splice(at..at, junk);
-        check(&asf, Some(&m), &format!("AMC garbage at {at}"));
-        let mut m = amc.clone();
-        for _ in 0..1 + rng.below(4) {
-            let i = rng.below(m.len());
-            m[i] ^= 1 << rng.below(8);
-        }
-        check(&asf, Some(&m), "AMC flipped bytes");
+        rng.garbage_and_flips(&amc, "AMC", |m, what| check(&asf, Some(m), what));
     }
     // A bone line with a value more or less, or a word or a non-finite number in it: refused at its line.
     let text = String::from_utf8_lossy(&amc).into_owned();

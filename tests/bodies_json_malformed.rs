@@ -7,6 +7,9 @@ use std::path::Path;
 use mocapseg::bodies::MarkerSet;
 use mocapseg::{Error, Place};
 
+#[path = "support/malformed.rs"]
+mod malformed;
+
 /// Parses `text` as `name`; returns the refusal's message after checking that it is one line naming the
 /// file and a line.
 fn refusal(name: &str, text: &str) -> String {
@@ -20,15 +23,9 @@ fn refusal(name: &str, text: &str) -> String {
 
 #[test]
 fn fuzz_findings_are_refused_in_one_line() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/bodies_json");
-    let mut n = 0;
-    for entry in std::fs::read_dir(&dir).expect("tests/malformed/bodies_json") {
-        let p = entry.expect("entry").path();
-        let text = String::from_utf8_lossy(&std::fs::read(&p).expect("finding")).into_owned();
-        refusal(&p.display().to_string(), &text);
-        n += 1;
+    for (p, bytes) in malformed::findings("bodies_json") {
+        refusal(&p.display().to_string(), &String::from_utf8_lossy(&bytes));
     }
-    assert!(n >= 1, "no finding in {}", dir.display());
 }
 
 #[test]

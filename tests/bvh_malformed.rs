@@ -3,22 +3,17 @@
 //! consistent arrays) or as an error that names a line; never a panic (checked with `catch_unwind`). A
 //! proptest adds random mutations.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use mocapseg::Error;
 use mocapseg::read::ReadOptions;
 use proptest::prelude::*;
 
+#[path = "support/malformed.rs"]
+mod malformed;
+use malformed::{Expect, Holds, Position, Rng};
+
 fn data(name: &str) -> Option<Vec<u8>> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/bvh").join(name);
-    match std::fs::read(&p) {
-        Ok(b) => Some(b),
-        Err(_) => {
-            eprintln!("skipping: {} is absent", p.display());
-            None
-        }
-    }
+    malformed::shared_file("bvh", name).map(|(_, b)| b)
 }
 
 #[derive(Default, Debug)]
@@ -27,52 +22,22 @@ struct Tally {
     err: usize,
 }
 
-/// Reads `bytes`; panics (failing the test) with `what` if the reader panicked, or if an error names no
-/// line, or if an Ok take's arrays do not fit its counts.
+/// A refusal names the mutant and a line; an Ok take holds a skeleton that fits its counts.
+const EXPECT: Expect = Expect { files: &["mutant.bvh"], position: Position::Line, holds: Holds::Skeleton };
+
+/// Reads `bytes` under the shared harness (`tests/support/malformed.rs`), which fails the test with `what`;
+/// counts the outcome in `tally`.
 fn check(bytes: &[u8], what: &str, tally: &mut Tally) {
-    let path = PathBuf::from("mutant.bvh");
     let opts = ReadOptions { bvh_unit: None, ..Default::default() };
-    let r = catch_unwind(AssertUnwindSafe(|| mocapseg::read::bvh::read(&path, bytes, &opts)));
-    match r {
-        Err(_) => panic!("reader panicked on {what}"),
-        Ok(Ok(take)) => {
-            let sk = take.skeleton.as_ref().expect("skeleton");
-            assert_eq!(sk.translations.len(), take.frames * sk.joints.len(), "{what}");
-            assert_eq!(sk.rotations.len(), take.frames * sk.joints.len(), "{what}");
-            assert!(take.frame_rate.is_finite() && take.frame_rate > 0.0, "{what}");
-            for (i, j) in sk.joints.iter().enumerate() {
-                assert!(j.parent.is_none_or(|p| p < i), "{what}: joint order");
-            }
-            tally.ok += 1;
-        }
-        Ok(Err(e)) => {
-            let names_line = match &e {
-                Error::Parse { place: mocapseg::Place::Line(l), .. } => *l >= 1,
-                Error::Limit { message, .. } => message.starts_with("line "),
-                _ => false,
-            };
-            assert!(names_line, "{what}: error names no line: {e}");
-            tally.err += 1;
-        }
+    if malformed::check(&EXPECT, what, || mocapseg::read::bvh::read(Path::new("mutant.bvh"), bytes, &opts)) {
+        tally.err += 1;
+    } else {
+        tally.ok += 1;
     }
 }
 
 fn line_starts(b: &[u8]) -> Vec<usize> {
     std::iter::once(0).chain(b.iter().enumerate().filter(|(_, c)| **c == b'\n').map(|(i, _)| i + 1)).collect()
-}
-
-/// A small deterministic generator (xorshift) so the corpus is the same on every run.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
 }
 
 #[test]
@@ -151,18 +116,7 @@ fn value_counts_frames_garbage_flips_names_and_non_finite_values() {
         }
         // Garbage bytes inserted, bytes flipped.
         for _ in 0..60 {
-            let mut m = b.clone();
-            let at = rng.below(m.len());
-            let n = 1 + rng.below(8);
-            let junk: Vec<u8> = (0..n).map(|_| rng.next() as u8).collect();
-            m.splice(at..at, junk);
-            check(&m, &format!("{name}: garbage at {at}"), &mut tally);
-            let mut m = b.clone();
-            for _ in 0..1 + rng.below(4) {
-                let i = rng.below(m.len());
-                m[i] ^= 1 << rng.below(8);
-            }
-            check(&m, &format!("{name}: flipped bytes"), &mut tally);
+            rng.garbage_and_flips(&b, name, |m, what| check(m, what, &mut tally));
         }
         // A non-UTF-8 byte in every joint name: read, with a warning per name.
         let mut m = owned.clone();
@@ -192,23 +146,9 @@ fn value_counts_frames_garbage_flips_names_and_non_finite_values() {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
     #[test]
-    fn random_mutations_never_panic(
-        edits in proptest::collection::vec((any::<u32>(), any::<u8>(), 0u8..3), 1..12),
-        cut in any::<u32>(),
-    ) {
+    fn random_mutations_never_panic(m in malformed::mutation()) {
         let Some(mut b) = data("bandai1_walk_normal_002.bvh") else { return Ok(()) };
-        for (at, byte, kind) in edits {
-            let i = at as usize % b.len().max(1);
-            match kind {
-                0 => b[i] = byte,
-                1 => b.insert(i, byte),
-                _ => { b.remove(i); }
-            }
-        }
-        if cut % 3 == 0 {
-            let n = cut as usize % (b.len() + 1);
-            b.truncate(n);
-        }
+        m.apply(&mut b);
         let mut tally = Tally::default();
         check(&b, "a random mutation", &mut tally);
     }

@@ -9,6 +9,9 @@ use std::path::{Path, PathBuf};
 
 use mocapseg::read::c3d;
 
+#[path = "support/malformed.rs"]
+mod malformed;
+
 fn data_dir() -> Option<PathBuf> {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/c3d");
     if d.is_dir() {
@@ -261,11 +264,7 @@ fn flagged_samples_are_read_only_when_asked() {
 /// 5 s, for a test build on a loaded machine), and every writer takes what it reads.
 #[test]
 fn fuzz_findings_read_quickly_or_are_refused() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/c3d");
-    let mut n = 0;
-    for entry in std::fs::read_dir(&dir).expect("tests/malformed/c3d") {
-        let p = entry.expect("entry").path();
-        let bytes = std::fs::read(&p).expect("finding");
+    for (p, bytes) in malformed::findings("c3d") {
         let name = p.display().to_string();
         let start = std::time::Instant::now();
         let (tx, rx) = std::sync::mpsc::channel();
@@ -284,7 +283,5 @@ fn fuzz_findings_read_quickly_or_are_refused() {
         assert!(done.is_ok(), "{}: not read and written within 5 s", p.display());
         worker.join().expect("no panic");
         eprintln!("{}: {:.2} s", p.display(), start.elapsed().as_secs_f64());
-        n += 1;
     }
-    assert!(n >= 1, "no finding in {}", dir.display());
 }

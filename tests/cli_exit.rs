@@ -2,7 +2,7 @@
 //! 1 a bad input file, 2 usage (an option value outside its range, or options that make no sense
 //! together), each usage error one line on stderr naming the option and what it allows.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 #[path = "support/cli.rs"]
@@ -19,6 +19,16 @@ fn sample(name: &str) -> String {
 
 fn run(args: &[&str]) -> Output {
     bin().args(args).output().expect("the binary runs")
+}
+
+/// Fails with `what` unless `o` is a usage error: exit 2 and one line on stderr, `mocapseg: ...`. Returns
+/// the line.
+fn usage_error(o: &Output, what: &str) -> String {
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{what}: not one line: {err}");
+    assert!(err.starts_with("mocapseg: "), "{what}: {err}");
+    err
 }
 
 /// (arguments after the subcommand's input and output, words the one line must contain)
@@ -112,11 +122,7 @@ fn every_usage_error_exits_2_in_one_line_naming_the_option() {
     for (sub, extra, words) in USAGE {
         let args = command(sub, &d, extra);
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-        let o = run(&refs);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{sub} {extra:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{sub} {extra:?}: not one line: {err}");
-        assert!(err.starts_with("mocapseg: "), "{err}");
+        let err = usage_error(&run(&refs), &format!("{sub} {extra:?}"));
         for w in *words {
             assert!(err.contains(w), "{sub} {extra:?}: {err:?} lacks {w:?}");
         }
@@ -125,36 +131,33 @@ fn every_usage_error_exits_2_in_one_line_naming_the_option() {
     }
 }
 
+/// The variables a scheduler's array job sets (Slurm, Kubernetes, AWS Batch, Grid Engine).
+const SCHEDULERS: [&str; 4] =
+    ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX", "SGE_TASK_ID"];
+
+/// `batch --shard auto` on a sample, with no scheduler's variable set but those of `env`.
+fn shard_auto(out: &Path, env: &[(&str, &str)]) -> Output {
+    let mut cmd = bin();
+    for var in SCHEDULERS {
+        cmd.env_remove(var);
+    }
+    cmd.envs(env.iter().copied())
+        .args(["batch", &sample("xia_angry_13_000.bvh"), "-o"])
+        .arg(out.join("o"))
+        .args(["--shard", "auto"])
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn shard_auto_without_a_scheduler_is_a_usage_error_naming_the_variables() {
     let d = tmp("auto");
-    let mut cmd = bin();
-    for var in ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX", "SGE_TASK_ID"] {
-        cmd.env_remove(var);
-    }
-    let o = cmd
-        .args(["batch", &sample("xia_angry_13_000.bvh"), "-o"])
-        .arg(d.join("o"))
-        .args(["--shard", "auto"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    for var in ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX", "SGE_TASK_ID"] {
+    let err = usage_error(&shard_auto(&d, &[]), "no scheduler");
+    for var in SCHEDULERS {
         assert!(err.contains(var), "{err}");
     }
     // Kubernetes gives no count: the option is named
-    let o = bin()
-        .env("JOB_COMPLETION_INDEX", "0")
-        .env_remove("SLURM_ARRAY_TASK_ID")
-        .args(["batch", &sample("xia_angry_13_000.bvh"), "-o"])
-        .arg(d.join("o"))
-        .args(["--shard", "auto"])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let err = usage_error(&shard_auto(&d, &[("JOB_COMPLETION_INDEX", "0")]), "Kubernetes");
     assert!(err.contains("--shard-count"), "{err}");
 }
 

@@ -5,22 +5,18 @@
 //! back `Ok` with arrays that fit or as one line naming the file, never a panic. The agreement with
 //! Blender's importer is `scripts/check_readers_blender.sh`.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 use mocapseg::Take;
 use mocapseg::read::fbx;
 use mocapseg::take::UpAxis;
 
+#[path = "support/malformed.rs"]
+mod malformed;
+use malformed::{Expect, Holds, Position, Rng};
+
 fn data(name: &str) -> Option<(PathBuf, Vec<u8>)> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/fbx").join(name);
-    match std::fs::read(&p) {
-        Ok(b) => Some((p, b)),
-        Err(_) => {
-            eprintln!("skipping: {} is absent", p.display());
-            None
-        }
-    }
+    malformed::shared_file("fbx", name)
 }
 
 fn read(name: &str, take: Option<&str>) -> Option<Take> {
@@ -96,34 +92,18 @@ fn the_same_maya_scene_as_ascii_61_and_binary_75_poses_alike() {
     assert!(worst < 1e-5, "{worst} m");
 }
 
+/// A refusal names the mutant (ufbx's own errors name no place); an Ok take holds a skeleton that fits its
+/// counts.
+const EXPECT: Expect = Expect { files: &["mutant.fbx"], position: Position::File, holds: Holds::Skeleton };
+
+/// Reads `bytes` under the shared harness (`tests/support/malformed.rs`); returns whether it was refused.
 fn check(bytes: &[u8], what: &str) -> bool {
-    let path = PathBuf::from("mutant.fbx");
-    match catch_unwind(AssertUnwindSafe(|| fbx::read(&path, bytes, None))) {
-        Err(_) => panic!("reader panicked on {what}"),
-        Ok(Ok(take)) => {
-            let s = take.skeleton.as_ref().expect("skeleton");
-            let n = take.frames * s.joints.len();
-            assert_eq!((s.translations.len(), s.rotations.len()), (n, n), "{what}");
-            false
-        }
-        Ok(Err(e)) => {
-            let text = e.to_string();
-            assert!(text.starts_with("mutant.fbx: "), "{what}: error names no file: {text}");
-            assert!(!text.contains('\n'), "{what}: more than one line: {text}");
-            true
-        }
-    }
+    malformed::check(&EXPECT, what, || fbx::read(Path::new("mutant.fbx"), bytes, None))
 }
 
 #[test]
 fn truncations_garbage_and_flips() {
-    let mut seed = 0x5eed_u64;
-    let mut next = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        seed
-    };
+    let mut rng = Rng(0x5eed);
     for name in [
         "ufbx_maya_game_sausage_7500_binary_wiggle.fbx",
         "ufbx_blender_279_sausage_7400_binary.fbx",
@@ -131,7 +111,7 @@ fn truncations_garbage_and_flips() {
     ] {
         let Some((_, b)) = data(name) else { return };
         for _ in 0..25 {
-            let cut = next() as usize % b.len();
+            let cut = rng.below(b.len());
             let refused = check(&b[..cut], &format!("{name} cut at {cut}"));
             if b.starts_with(b"Kaydara") {
                 assert!(refused, "{name}: cut at {cut} read");
@@ -141,16 +121,7 @@ fn truncations_garbage_and_flips() {
                     "{name} cut at {cut}: {e}"
                 );
             }
-            let mut m = b.clone();
-            let at = next() as usize % m.len();
-            m.splice(at..at, (0..1 + next() % 8).map(|_| next() as u8));
-            check(&m, &format!("{name}: garbage at {at}"));
-            let mut m = b.clone();
-            for _ in 0..1 + next() % 4 {
-                let i = next() as usize % m.len();
-                m[i] ^= 1 << (next() % 8);
-            }
-            check(&m, &format!("{name}: flipped bytes"));
+            rng.garbage_and_flips(&b, name, check);
         }
     }
     let e = fbx::read(Path::new("v.fbx"), b"Kaydara FBX Binary  \0\x1a\0\x01\0\0\0", None)
@@ -163,13 +134,7 @@ fn truncations_garbage_and_flips() {
 /// naming the file, never a panic (a property length near 2⁶⁴ overflowed the record's end).
 #[test]
 fn fuzz_findings_are_refused_in_one_line() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/fbx");
-    let mut n = 0;
-    for entry in std::fs::read_dir(&dir).expect("tests/malformed/fbx") {
-        let p = entry.expect("entry").path();
-        let bytes = std::fs::read(&p).expect("finding");
+    for (p, bytes) in malformed::findings("fbx") {
         assert!(check(&bytes, &p.display().to_string()), "{}: read although malformed", p.display());
-        n += 1;
     }
-    assert!(n >= 1, "no finding in {}", dir.display());
 }

@@ -14,7 +14,6 @@
 //! - **Malformed**: truncations, flipped bytes, inserted garbage and crafted damage of real GLBs: `Ok`
 //!   with arrays that fit, or one line naming a byte offset; never a panic.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 use mocapseg::Take;
@@ -24,6 +23,9 @@ use mocapseg::write::gltf::{GltfOptions, to_glb};
 
 #[path = "support/gltf_read.rs"]
 mod gltf_read;
+#[path = "support/malformed.rs"]
+mod malformed;
+use malformed::{Expect, Holds, Position, Rng};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -323,50 +325,12 @@ fn khronos_samples_agree_with_the_gltf_crate() {
 
 // ----- malformed input -----
 
-/// Reads `bytes`; fails with `what` if the reader panicked, if an error is more than one line or names no
-/// byte offset, or if an Ok take's arrays do not fit its counts. Returns whether it was refused.
-fn check(bytes: &[u8], what: &str) -> bool {
-    let path = PathBuf::from("mutant.glb");
-    match catch_unwind(AssertUnwindSafe(|| reader::read(&path, bytes, None))) {
-        Err(_) => panic!("reader panicked on {what}"),
-        Ok(Ok(take)) => {
-            let s = take.skeleton.as_ref().expect("skeleton");
-            let n = take.frames * s.joints.len();
-            assert_eq!((s.translations.len(), s.rotations.len()), (n, n), "{what}");
-            assert!(
-                s.joints.iter().enumerate().all(|(j, joint)| joint.parent.is_none_or(|p| p < j)),
-                "{what}"
-            );
-            assert!(take.frame_rate.is_finite() && take.frame_rate > 0.0, "{what}");
-            false
-        }
-        Ok(Err(e)) => {
-            let text = e.to_string();
-            let placed = matches!(
-                &e,
-                mocapseg::Error::Parse { place: mocapseg::Place::Byte(_), .. }
-                    | mocapseg::Error::Limit { .. }
-                    | mocapseg::Error::Unsupported { .. }
-            );
-            assert!(placed, "{what}: error names no byte: {text}");
-            assert!(text.starts_with("mutant.glb: "), "{what}: error names no file: {text}");
-            assert!(!text.contains('\n'), "{what}: more than one line: {text}");
-            true
-        }
-    }
-}
+/// A refusal names the mutant and a byte offset; an Ok take holds a skeleton that fits its counts.
+const EXPECT: Expect = Expect { files: &["mutant.glb"], position: Position::Byte, holds: Holds::Skeleton };
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
+/// Reads `bytes` under the shared harness (`tests/support/malformed.rs`); returns whether it was refused.
+fn check(bytes: &[u8], what: &str) -> bool {
+    malformed::check(&EXPECT, what, || reader::read(Path::new("mutant.glb"), bytes, None))
 }
 
 fn corpus() -> Vec<(String, Vec<u8>)> {
@@ -392,17 +356,7 @@ fn truncations_garbage_and_flips() {
         for _ in 0..40 {
             let cut = rng.below(b.len());
             assert!(check(&b[..cut], &format!("{name} cut at byte {cut}")), "{name}: cut at {cut} read");
-            let mut m = b.clone();
-            let at = rng.below(m.len());
-            let junk: Vec<u8> = (0..1 + rng.below(8)).map(|_| rng.next() as u8).collect();
-            m.splice(at..at, junk);
-            check(&m, &format!("{name}: garbage at {at}"));
-            let mut m = b.clone();
-            for _ in 0..1 + rng.below(4) {
-                let i = rng.below(m.len());
-                m[i] ^= 1 << rng.below(8);
-            }
-            check(&m, &format!("{name}: flipped bytes"));
+            rng.garbage_and_flips(&b, &name, check);
         }
     }
 }
@@ -527,15 +481,12 @@ fn inspect_lists_the_takes_and_take_chooses_one() {
 /// naming the glTF file (a buffer URI that names no file was refused naming only that file).
 #[test]
 fn fuzz_findings_are_refused_naming_the_gltf() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/gltf");
-    let mut n = 0;
-    for entry in std::fs::read_dir(&dir).expect("tests/malformed/gltf") {
-        let p = entry.expect("entry").path();
-        let bytes = std::fs::read(&p).expect("finding");
-        let e = reader::read(Path::new("finding.gltf"), &bytes, None).expect_err("malformed").to_string();
-        assert!(e.starts_with("finding.gltf: "), "{}: {e}", p.display());
-        assert!(!e.contains('\n'), "{}: {e}", p.display());
-        n += 1;
+    const FINDING: Expect =
+        Expect { files: &["finding.gltf"], position: Position::Byte, holds: Holds::Skeleton };
+    for (p, bytes) in malformed::findings("gltf") {
+        let refused = malformed::check(&FINDING, &p.display().to_string(), || {
+            reader::read(Path::new("finding.gltf"), &bytes, None)
+        });
+        assert!(refused, "{}: read, expected a refusal", p.display());
     }
-    assert!(n >= 1, "no finding in {}", dir.display());
 }

@@ -3,65 +3,25 @@
 //! that fit the counts) or as an error that names a line; never a panic (checked with `catch_unwind`). A
 //! proptest adds random mutations.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use mocapseg::Error;
 use proptest::prelude::*;
 
+#[path = "support/malformed.rs"]
+mod malformed;
+use malformed::{Expect, Holds, Position, Rng};
+
 fn data(name: &str) -> Option<Vec<u8>> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/trc").join(name);
-    match std::fs::read(&p) {
-        Ok(b) => Some(b),
-        Err(_) => {
-            eprintln!("skipping: {} is absent", p.display());
-            None
-        }
-    }
+    malformed::shared_file("trc", name).map(|(_, b)| b)
 }
 
-/// Reads `bytes`; fails the test with `what` if the reader panicked, if an error names no line, or if an
-/// Ok take's arrays do not fit its counts. Returns whether it was refused.
+/// A refusal names the mutant and a line; an Ok take holds markers that fit its counts.
+const EXPECT: Expect = Expect { files: &["mutant.trc"], position: Position::Line, holds: Holds::Markers };
+
+/// Reads `bytes` under the shared harness (`tests/support/malformed.rs`); returns whether it was refused.
 fn check(bytes: &[u8], what: &str) -> bool {
-    let path = PathBuf::from("mutant.trc");
-    match catch_unwind(AssertUnwindSafe(|| mocapseg::read::trc::read(&path, bytes))) {
-        Err(_) => panic!("reader panicked on {what}"),
-        Ok(Ok(take)) => {
-            let m = take.markers.as_ref().expect("markers");
-            let n = take.frames * m.count();
-            assert_eq!((m.positions.len(), m.residuals.len(), m.camera_masks.len()), (n, n, n), "{what}");
-            assert_eq!(m.labels.len(), m.count(), "{what}");
-            assert!(take.frame_rate.is_finite() && take.frame_rate > 0.0, "{what}");
-            for (p, r) in m.positions.iter().zip(&m.residuals) {
-                assert_eq!(*r >= 0.0, p.iter().all(|v| v.is_finite()), "{what}: gap and position disagree");
-            }
-            false
-        }
-        Ok(Err(e)) => {
-            let names_line = match &e {
-                Error::Parse { place: mocapseg::Place::Line(l), .. } => *l >= 1,
-                Error::Limit { message, .. } => message.starts_with("line "),
-                Error::Unsupported { message, .. } => message.starts_with("line "),
-                _ => false,
-            };
-            assert!(names_line, "{what}: error names no line: {e}");
-            assert!(!e.to_string().contains('\n'), "{what}: more than one line: {e}");
-            true
-        }
-    }
-}
-
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
+    malformed::check(&EXPECT, what, || mocapseg::read::trc::read(Path::new("mutant.trc"), bytes))
 }
 
 const FILES: [&str; 6] = [
@@ -89,17 +49,7 @@ fn truncations_garbage_and_flips() {
         for _ in 0..60 {
             let cut = rng.below(b.len());
             check(&b[..cut], &format!("{name} cut at byte {cut}"));
-            let mut m = b.clone();
-            let at = rng.below(m.len());
-            let junk: Vec<u8> = (0..1 + rng.below(8)).map(|_| rng.next() as u8).collect();
-            m.splice(at..at, junk);
-            check(&m, &format!("{name}: garbage at {at}"));
-            let mut m = b.clone();
-            for _ in 0..1 + rng.below(4) {
-                let i = rng.below(m.len());
-                m[i] ^= 1 << rng.below(8);
-            }
-            check(&m, &format!("{name}: flipped bytes"));
+            rng.garbage_and_flips(&b, name, check);
         }
     }
 }
@@ -162,15 +112,9 @@ fn a_wide_row_cannot_make_a_huge_take() {
 /// on, each refused now with its line.
 #[test]
 fn fuzz_findings_are_refused_with_their_line() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/trc");
-    let mut n = 0;
-    for entry in std::fs::read_dir(&dir).expect("tests/malformed/trc") {
-        let p = entry.expect("entry").path();
-        let bytes = std::fs::read(&p).expect("finding");
+    for (p, bytes) in malformed::findings("trc") {
         assert!(check(&bytes, &p.display().to_string()), "{}: read, expected a refusal", p.display());
-        n += 1;
     }
-    assert!(n >= 1, "no finding in {}", dir.display());
 }
 
 #[test]
@@ -183,23 +127,9 @@ fn a_coordinate_beyond_f32_is_refused_not_made_infinite() {
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, .. ProptestConfig::default() })]
     #[test]
-    fn random_mutations_never_panic(
-        edits in proptest::collection::vec((any::<u32>(), any::<u8>(), 0u8..3), 1..12),
-        cut in any::<u32>(),
-    ) {
+    fn random_mutations_never_panic(m in malformed::mutation()) {
         let Some(mut b) = data("osim_dataWithNaNsOfDifferentCases.trc") else { return Ok(()) };
-        for (at, byte, kind) in edits {
-            let i = at as usize % b.len().max(1);
-            match kind {
-                0 => b[i] = byte,
-                1 => b.insert(i, byte),
-                _ => { b.remove(i); }
-            }
-        }
-        if cut % 3 == 0 {
-            let n = cut as usize % (b.len() + 1);
-            b.truncate(n);
-        }
+        m.apply(&mut b);
         check(&b, "a random mutation");
     }
 }
