@@ -8,10 +8,12 @@ use mocapseg::read::acclaim;
 
 #[path = "support/malformed.rs"]
 mod malformed;
+#[path = "support/shared_data.rs"]
+mod shared_data;
 use malformed::{Expect, Holds, Position, Rng};
 
 fn data(name: &str) -> Option<Vec<u8>> {
-    malformed::shared_file("asfamc", name).map(|(_, b)| b)
+    shared_data::read(&format!("asfamc/{name}")).map(|(_, b)| b)
 }
 
 /// A refusal names the ASF or the AMC and a line; an Ok take holds a skeleton that fits its counts.

@@ -9,18 +9,15 @@
 //! so the bone's own length is dropped. The test checks that every other rest offset is the ASF's, then
 //! gives our take the same zero offsets before comparing positions.
 
-use std::path::{Path, PathBuf};
+#[path = "support/shared_data.rs"]
+mod shared_data;
+
+use std::path::PathBuf;
 
 use mocapseg::read::ReadOptions;
 
 fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.join("asfamc").is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} not found (the shared test corpus is not in this checkout)", d.display());
-        None
-    }
+    shared_data::root_with("asfamc")
 }
 
 /// ASF bone → the BVH joint at the same place (the joint at the bone's start).

@@ -10,10 +10,12 @@ use proptest::prelude::*;
 
 #[path = "support/malformed.rs"]
 mod malformed;
+#[path = "support/shared_data.rs"]
+mod shared_data;
 use malformed::{Expect, Holds, Position, Rng};
 
 fn data(name: &str) -> Option<Vec<u8>> {
-    malformed::shared_file("bvh", name).map(|(_, b)| b)
+    shared_data::read(&format!("bvh/{name}")).map(|(_, b)| b)
 }
 
 #[derive(Default, Debug)]

@@ -3,6 +3,9 @@
 //! translations to print precision. (World positions against an independent reader, bvhio, are checked by
 //! `scripts/compare_bvh.py`.)
 
+#[path = "support/shared_data.rs"]
+mod shared_data;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -10,13 +13,7 @@ use mocapseg::Take;
 use mocapseg::read::ReadOptions;
 
 fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.join("bvh").is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} is absent", d.display());
-        None
-    }
+    shared_data::root_with("bvh")
 }
 
 /// MANIFEST facts per BVH file name: `joints=55 (+15 End Sites); channels=168 {6: 1, 3: 54}; ...`.

@@ -11,15 +11,11 @@ use mocapseg::read::c3d;
 
 #[path = "support/malformed.rs"]
 mod malformed;
+#[path = "support/shared_data.rs"]
+mod shared_data;
 
 fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/c3d");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} not found", d.display());
-        None
-    }
+    shared_data::path("c3d")
 }
 
 /// Small real files covering every processor, both storages, a late parameter section, stale records and

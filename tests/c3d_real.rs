@@ -2,6 +2,9 @@
 //! (counted independently of this crate when the corpus was assembled), and C3D → C3D → read gives the
 //! same data back.
 
+#[path = "support/shared_data.rs"]
+mod shared_data;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
@@ -10,13 +13,7 @@ use mocapseg::read::c3d;
 use mocapseg::take::UpAxis;
 
 fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if d.join("MANIFEST.tsv").is_file() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} not found (the shared test corpus is not in this checkout)", d.display());
-        None
-    }
+    shared_data::root_with("MANIFEST.tsv")
 }
 
 /// MANIFEST rows for C3D files: file name → (notes, facts as key=value).

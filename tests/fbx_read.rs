@@ -13,10 +13,12 @@ use mocapseg::take::UpAxis;
 
 #[path = "support/malformed.rs"]
 mod malformed;
+#[path = "support/shared_data.rs"]
+mod shared_data;
 use malformed::{Expect, Holds, Position, Rng};
 
 fn data(name: &str) -> Option<(PathBuf, Vec<u8>)> {
-    malformed::shared_file("fbx", name)
+    shared_data::read(&format!("fbx/{name}"))
 }
 
 fn read(name: &str, take: Option<&str>) -> Option<Take> {

@@ -25,6 +25,8 @@ use mocapseg::write::gltf::{GltfOptions, to_glb};
 mod gltf_read;
 #[path = "support/malformed.rs"]
 mod malformed;
+#[path = "support/shared_data.rs"]
+mod shared_data;
 use malformed::{Expect, Holds, Position, Rng};
 
 fn root() -> PathBuf {
@@ -32,13 +34,7 @@ fn root() -> PathBuf {
 }
 
 fn shared(dir: &str) -> Option<PathBuf> {
-    let p = root().join("../shared/data").join(dir);
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("skipping: {} is absent", p.display());
-        None
-    }
+    shared_data::path(dir)
 }
 
 fn bvh_files() -> Vec<PathBuf> {

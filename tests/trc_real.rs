@@ -9,6 +9,8 @@
 //! reads no marker where the header says `NumMarkers 0` (the BTK "nomarkers" file): that file is checked
 //! against BTK's values only.
 
+#[path = "support/shared_data.rs"]
+mod shared_data;
 #[path = "support/tools.rs"]
 mod tools;
 
@@ -19,13 +21,7 @@ use mocapseg::Take;
 use mocapseg::read::{ReadOptions, trc};
 
 fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/trc");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} not found (the shared test corpus is not in this checkout)", d.display());
-        None
-    }
+    shared_data::path("trc")
 }
 
 fn files(dir: &Path) -> Vec<PathBuf> {

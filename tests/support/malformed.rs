@@ -3,8 +3,7 @@
 //! `bodies_json_malformed.rs`): a reader, given as a closure, runs under `catch_unwind`; a panic fails the
 //! test; an `Ok` take must have arrays that fit its counts; a refusal must be one line that starts with the
 //! file's name and names the place its format promises (a line, a byte offset). Also the deterministic
-//! mutations (inserted garbage, flipped bits, the proptest edits) and the two corpora: the real files of
-//! ../shared/data (skipped when absent) and the findings of `tests/malformed/<format>/`. What a format's
+//! mutations (inserted garbage, flipped bits, the proptest edits) and the two corpora: the findings of `tests/malformed/<format>/`. What a format's
 //! truncations must give (always refused, refused with a byte, ...) stays in its own test.
 #![allow(dead_code)] // each test crate uses its own part of it
 
@@ -13,18 +12,6 @@ use std::path::{Path, PathBuf};
 
 use mocapseg::{Error, Place, Take};
 use proptest::prelude::*;
-
-/// `../shared/data/<dir>/<name>` and its bytes, or `None` (the caller skips) when it is absent.
-pub fn shared_file(dir: &str, name: &str) -> Option<(PathBuf, Vec<u8>)> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(dir).join(name);
-    match std::fs::read(&p) {
-        Ok(b) => Some((p, b)),
-        Err(_) => {
-            eprintln!("skipping: {} is absent", p.display());
-            None
-        }
-    }
-}
 
 /// The files of `tests/malformed/<format>/` (inputs the fuzzer found a reader wrong on) and their bytes, by
 /// name; fails when there is none, so that a lost directory cannot pass as an empty one.
