@@ -307,22 +307,7 @@ fn an_annotation_of_another_take_is_refused() {
 
 #[test]
 fn khronos_validator_reports_no_error_and_no_warning() {
-    if !root().join("node_modules/gltf-validator").exists()
-        && tools::tool_missing("node_modules/gltf-validator")
-    {
-        return;
-    }
-    let files = annotated_files("validated");
-    let out = Command::new("node").arg(root().join("scripts/validate_gltf.mjs")).args(&files).output();
-    let Ok(out) = out else {
-        assert!(tools::tool_missing("node"));
-        return;
-    };
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
-    let summary = stdout.lines().last().unwrap_or("");
-    assert!(summary.starts_with(&format!("{} files, 0 errors, 0 warnings", files.len())), "{summary}");
-    assert!(out.status.success());
+    tools::khronos_validator_finds_nothing(&annotated_files("validated"));
 }
 
 #[test]

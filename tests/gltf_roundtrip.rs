@@ -567,28 +567,7 @@ fn written_files(prefix: &str) -> Vec<PathBuf> {
 
 #[test]
 fn khronos_validator_reports_no_error_and_no_warning() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    if !root.join("node_modules/gltf-validator").exists()
-        && tools::tool_missing("node_modules/gltf-validator")
-    {
-        return;
-    }
-    let files = written_files("validated");
-    let out = Command::new("node").arg(root.join("scripts/validate_gltf.mjs")).args(&files).output();
-    let out = match out {
-        Ok(o) => o,
-        Err(e) => {
-            if tools::tool_missing(&format!("node ({e})")) {
-                return;
-            }
-            unreachable!()
-        }
-    };
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
-    let summary = stdout.lines().last().unwrap_or("");
-    assert!(summary.starts_with(&format!("{} files, 0 errors, 0 warnings", files.len())), "{summary}");
-    assert!(out.status.success());
+    tools::khronos_validator_finds_nothing(&written_files("validated"));
 }
 
 #[test]

@@ -40,3 +40,29 @@ pub fn out_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).expect("create test output dir");
     dir
 }
+
+/// The Khronos glTF-Validator (`scripts/validate_gltf.mjs`, node_modules/gltf-validator) on `files`: fails
+/// unless its summary line says that none has an error or a warning and it exits 0. Skips (see
+/// [`tool_missing`]) when node or the validator is missing.
+pub fn khronos_validator_finds_nothing(files: &[PathBuf]) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    if !root.join("node_modules/gltf-validator").exists() && tool_missing("node_modules/gltf-validator") {
+        return;
+    }
+    let out = match std::process::Command::new("node")
+        .arg(root.join("scripts/validate_gltf.mjs"))
+        .args(files)
+        .output()
+    {
+        Ok(o) => o,
+        Err(e) => {
+            assert!(tool_missing(&format!("node ({e})")));
+            return;
+        }
+    };
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    let summary = stdout.lines().last().unwrap_or("");
+    assert!(summary.starts_with(&format!("{} files, 0 errors, 0 warnings", files.len())), "{summary}");
+    assert!(out.status.success());
+}
