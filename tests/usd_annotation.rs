@@ -379,11 +379,7 @@ fn annotated_usd_validates_and_reads_back() {
     let values: usize =
         line.rsplit("annotation read back: ").next().unwrap().split(' ').next().unwrap().parse().unwrap();
     assert!(values > 1000, "{line}");
-    if std::env::var_os("MOCAPSEG_KEEP_USD").is_some() {
-        eprintln!("kept {}", dir.display());
-    } else {
-        let _ = std::fs::remove_dir_all(&dir);
-    }
+    tools::remove_unless_kept(&dir);
 }
 
 #[test]

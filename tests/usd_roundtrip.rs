@@ -208,12 +208,7 @@ fn usd_core_validates_and_round_trips_every_case() {
     assert!(summary.starts_with(&format!("{} files, 0 errors, 0 warnings", pairs.len())), "{summary}");
     // The worst joint error is printed; it must be a real comparison, not an empty one.
     assert!(summary.contains("worst joint error"), "{summary}");
-    // MOCAPSEG_KEEP_USD=1 keeps the files to look at (usdview, diff).
-    if std::env::var_os("MOCAPSEG_KEEP_USD").is_some() {
-        eprintln!("kept {}", dir.display());
-    } else {
-        let _ = std::fs::remove_dir_all(&dir);
-    }
+    tools::remove_unless_kept(&dir);
 }
 
 #[test]

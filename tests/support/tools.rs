@@ -34,6 +34,16 @@ pub fn temp_dir(prefix: &str, name: &str) -> PathBuf {
     dir
 }
 
+/// Removes a test's USD output `dir`, unless `MOCAPSEG_KEEP_USD` is set: then keeps it to look at (usdview,
+/// diff) and says where.
+pub fn remove_unless_kept(dir: &Path) {
+    if std::env::var_os("MOCAPSEG_KEEP_USD").is_some() {
+        eprintln!("kept {}", dir.display());
+    } else {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
 /// `CARGO_TARGET_TMPDIR/{name}`, created.
 pub fn out_dir(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
