@@ -8,7 +8,6 @@
 mod tools;
 
 use std::path::Path;
-use std::process::Command;
 
 use mocapseg::read::ReadOptions;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -23,11 +22,7 @@ fn theia_rotations_agree_with_ezc3d() {
     }
     let Some(py) = tools::python() else { return };
     let take = mocapseg::read::open(&path, &ReadOptions::default()).unwrap();
-    let out = Command::new(&py)
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/c3d_rotations_oracle.py"))
-        .arg(&path)
-        .output()
-        .unwrap();
+    let out = tools::run_script(&py, "c3d_rotations_oracle.py", &path);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let o: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let sk = take.skeleton.as_ref().expect("a skeleton from the ROTATION group");

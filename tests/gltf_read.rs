@@ -37,17 +37,19 @@ fn shared(dir: &str) -> Option<PathBuf> {
     shared_data::path(dir)
 }
 
-fn bvh_files() -> Vec<PathBuf> {
-    let mut files = vec![
-        root().join("samples/xia_angry_13_000.bvh"),
-        root().join("samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh"),
-    ];
-    if let Some(dir) = shared("bvh") {
+/// The `samples`, then the first `most` files of ../shared/data/<ext>/ (by name) that end in `.<ext>`.
+fn files(samples: [&str; 2], ext: &str, most: usize) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = samples.iter().map(|s| root().join("samples").join(s)).collect();
+    if let Some(dir) = shared(ext) {
         let mut more: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
         more.sort();
-        files.extend(more.into_iter().filter(|p| p.extension().is_some_and(|e| e == "bvh")));
+        files.extend(more.into_iter().filter(|p| p.extension().is_some_and(|e| e == ext)).take(most));
     }
     files
+}
+
+fn bvh_files() -> Vec<PathBuf> {
+    files(["xia_angry_13_000.bvh", "pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh"], "bvh", usize::MAX)
 }
 
 /// Largest distance between the two takes' joint world positions over every frame.
@@ -164,15 +166,7 @@ fn our_glb_round_trips_through_the_take() {
 
 #[test]
 fn our_marker_glb_round_trips_through_the_take() {
-    let mut files = vec![
-        root().join("samples/c3dorg-s03_gait-pig.c3d"),
-        root().join("samples/kt_optitrack_tennis_serve.c3d"),
-    ];
-    if let Some(dir) = shared("c3d") {
-        let mut more: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
-        more.sort();
-        files.extend(more.into_iter().filter(|p| p.extension().is_some_and(|e| e == "c3d")).take(6));
-    }
+    let files = files(["c3dorg-s03_gait-pig.c3d", "kt_optitrack_tennis_serve.c3d"], "c3d", 6);
     let (mut worst, mut worst_glb, mut n) = (0.0f64, 0.0f64, 0);
     for path in files {
         let source = mocapseg::read::open(&path, &ReadOptions::default()).unwrap();

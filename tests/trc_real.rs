@@ -15,7 +15,6 @@ mod shared_data;
 mod tools;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use mocapseg::Take;
 use mocapseg::read::{ReadOptions, trc};
@@ -53,11 +52,7 @@ fn every_trc_file_agrees_with_trc_data_reader() {
     for path in files(&dir) {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let take = mocapseg::read::open(&path, &ReadOptions::default()).unwrap();
-        let out = Command::new(&py)
-            .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/trc_oracle.py"))
-            .arg(&path)
-            .output()
-            .unwrap();
+        let out = tools::run_script(&py, "trc_oracle.py", &path);
         if !out.status.success()
             && tools::tool_missing(&format!("trc-data-reader ({})", String::from_utf8_lossy(&out.stderr)))
         {

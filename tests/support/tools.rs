@@ -25,6 +25,16 @@ pub fn python() -> Option<PathBuf> {
     None
 }
 
+/// `py scripts/<script> <arg>` (an oracle that prints what it read), run to its end.
+pub fn run_script(py: &Path, script: &str, arg: &Path) -> std::process::Output {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts").join(script);
+    std::process::Command::new(py)
+        .arg(&script)
+        .arg(arg)
+        .output()
+        .unwrap_or_else(|e| panic!("{} {}: {e}", py.display(), script.display()))
+}
+
 /// A fresh, empty directory `target/tmp/{prefix}-{name}` (emptied by the next run, never left behind in the
 /// system's temp directory).
 pub fn temp_dir(prefix: &str, name: &str) -> PathBuf {
