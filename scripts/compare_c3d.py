@@ -192,13 +192,24 @@ def fmt(figs):
     return " ".join(f"{k}={v:.2g}" if isinstance(v, float) else f"{k}={v}" for k, v in figs.items())
 
 
+def verdict(oracle, note, mine, theirs, name, worst, **options):
+    """One oracle's reading of a file against ours: the report line's part and whether they differ; `worst`
+    takes the largest differences."""
+    p, f = compare(mine, theirs, name, **options)
+    for k in worst:
+        worst[k] = max(worst[k], f.get(k, 0.0))
+    text = f"{oracle} ok" if not p else f"{oracle} MISMATCH"
+    return text + note + " " + fmt(f) + ("" if not p else " " + "; ".join(p)), bool(p)
+
+
 def main(argv):
     write = "--no-write" not in argv
     files = [a for a in argv if not a.startswith("--")]
     if not files:
         files = sorted(glob.glob(os.path.join(ROOT, "..", "shared", "data", "c3d", "*.c3d")))
     build()
-    n_ez = n_py = n_fail = n_unverified = 0
+    n_fail = n_unverified = 0
+    matched = {"ezc3d": 0, "py-c3d": 0}
     n_written_ok = 0
     worst = {"pos": 0.0, "analog": 0.0}
     tmp = tempfile.mkdtemp(prefix="compare_c3d_")
@@ -219,18 +230,6 @@ def main(argv):
             ez, ez_err = None, "reads no points from a file without parameters"
         # (ezc3d's ignore_bad_formatting is no oracle: on s22 it stops at a long description and reads
         # garbage; on s18 it crashes.)
-        lenient = ""
-        if ez is not None:
-            p, f = compare(mine, ez, name)
-            line.append(("ezc3d ok" if not p else "ezc3d MISMATCH") + lenient + " " + fmt(f)
-                        + ("" if not p else " " + "; ".join(p)))
-            bad |= bool(p)
-            n_ez += not p
-            verified = True
-            for k in worst:
-                worst[k] = max(worst[k], f.get(k, 0.0))
-        else:
-            line.append(f"ezc3d cannot read ({ez_err})")
         py, py_err = read_pyc3d(path)
         patched = ""
         if py is None and "inconsistent scale factor" in py_err and mine["processor"] in ("intel", "mips"):
@@ -243,17 +242,16 @@ def main(argv):
             open(fixed, "wb").write(data)
             py, py_err = read_pyc3d(fixed)
             patched = " (header scale patched to POINT:SCALE)"
-        if py is not None:
-            p, f = compare(mine, py, name, check_residual=True)
-            line.append(("py-c3d ok" if not p else "py-c3d MISMATCH") + patched + " " + fmt(f)
-                        + ("" if not p else " " + "; ".join(p)))
-            bad |= bool(p)
-            n_py += not p
+        for oracle, note, theirs, err, options in (("ezc3d", "", ez, ez_err, {}),
+                                                   ("py-c3d", patched, py, py_err, {"check_residual": True})):
+            if theirs is None:
+                line.append(f"{oracle} cannot read ({err})")
+                continue
+            text, differs = verdict(oracle, note, mine, theirs, name, worst, **options)
+            line.append(text)
+            bad |= differs
+            matched[oracle] += not differs
             verified = True
-            for k in worst:
-                worst[k] = max(worst[k], f.get(k, 0.0))
-        else:
-            line.append(f"py-c3d cannot read ({py_err})")
         if not verified:
             n_unverified += 1
         if write:
@@ -277,7 +275,7 @@ def main(argv):
                 line.append("written: " + ", ".join(wrote))
         n_fail += bad
         print(f"{'FAIL' if bad else 'ok  '} {name}: " + " | ".join(line))
-    print(f"summary: {len(files)} files, {n_ez} matched ezc3d, {n_py} matched py-c3d, {n_unverified} unverified "
+    print(f"summary: {len(files)} files, {matched['ezc3d']} matched ezc3d, {matched['py-c3d']} matched py-c3d, {n_unverified} unverified "
           f"(no oracle reads them), {n_fail} failed; written files read back equal by both: {n_written_ok}"
           f"{'' if write else ' (not checked)'}; worst position diff {worst['pos']:.3g} (source units), worst "
           f"analog relative diff {worst['analog']:.3g}")
