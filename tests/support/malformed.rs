@@ -3,8 +3,9 @@
 //! `bodies_json_malformed.rs`): a reader, given as a closure, runs under `catch_unwind`; a panic fails the
 //! test; an `Ok` take must have arrays that fit its counts; a refusal must be one line that starts with the
 //! file's name and names the place its format promises (a line, a byte offset). Also the deterministic
-//! mutations (inserted garbage, flipped bits, the proptest edits) and the two corpora: the findings of `tests/malformed/<format>/`. What a format's
-//! truncations must give (always refused, refused with a byte, ...) stays in its own test.
+//! mutations (inserted garbage, flipped bits), the proptest edits, and the findings of
+//! `tests/malformed/<format>/`. What a format's truncations must give (always refused, refused with a byte,
+//! ...) stays in its own test; the real files come from `tests/support/shared_data.rs`.
 #![allow(dead_code)] // each test crate uses its own part of it
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
