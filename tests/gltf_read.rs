@@ -14,7 +14,6 @@
 //! - **Malformed**: truncations, flipped bytes, inserted garbage and crafted damage of real GLBs: `Ok`
 //!   with arrays that fit, or one line naming a byte offset; never a panic.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 use mocapseg::Take;
@@ -24,32 +23,33 @@ use mocapseg::write::gltf::{GltfOptions, to_glb};
 
 #[path = "support/gltf_read.rs"]
 mod gltf_read;
+#[path = "support/malformed.rs"]
+mod malformed;
+#[path = "support/shared_data.rs"]
+mod shared_data;
+use malformed::{Expect, Holds, Position, Rng};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn shared(dir: &str) -> Option<PathBuf> {
-    let p = root().join("../shared/data").join(dir);
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("skipping: {} is absent", p.display());
-        None
+    shared_data::path(dir)
+}
+
+/// The `samples`, then the first `most` files of ../shared/data/<ext>/ (by name) that end in `.<ext>`.
+fn files(samples: [&str; 2], ext: &str, most: usize) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = samples.iter().map(|s| root().join("samples").join(s)).collect();
+    if let Some(dir) = shared(ext) {
+        let mut more: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
+        more.sort();
+        files.extend(more.into_iter().filter(|p| p.extension().is_some_and(|e| e == ext)).take(most));
     }
+    files
 }
 
 fn bvh_files() -> Vec<PathBuf> {
-    let mut files = vec![
-        root().join("samples/xia_angry_13_000.bvh"),
-        root().join("samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh"),
-    ];
-    if let Some(dir) = shared("bvh") {
-        let mut more: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
-        more.sort();
-        files.extend(more.into_iter().filter(|p| p.extension().is_some_and(|e| e == "bvh")));
-    }
-    files
+    files(["xia_angry_13_000.bvh", "pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh"], "bvh", usize::MAX)
 }
 
 /// Largest distance between the two takes' joint world positions over every frame.
@@ -166,15 +166,7 @@ fn our_glb_round_trips_through_the_take() {
 
 #[test]
 fn our_marker_glb_round_trips_through_the_take() {
-    let mut files = vec![
-        root().join("samples/c3dorg-s03_gait-pig.c3d"),
-        root().join("samples/kt_optitrack_tennis_serve.c3d"),
-    ];
-    if let Some(dir) = shared("c3d") {
-        let mut more: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).collect();
-        more.sort();
-        files.extend(more.into_iter().filter(|p| p.extension().is_some_and(|e| e == "c3d")).take(6));
-    }
+    let files = files(["c3dorg-s03_gait-pig.c3d", "kt_optitrack_tennis_serve.c3d"], "c3d", 6);
     let (mut worst, mut worst_glb, mut n) = (0.0f64, 0.0f64, 0);
     for path in files {
         let source = mocapseg::read::open(&path, &ReadOptions::default()).unwrap();
@@ -323,50 +315,12 @@ fn khronos_samples_agree_with_the_gltf_crate() {
 
 // ----- malformed input -----
 
-/// Reads `bytes`; fails with `what` if the reader panicked, if an error is more than one line or names no
-/// byte offset, or if an Ok take's arrays do not fit its counts. Returns whether it was refused.
-fn check(bytes: &[u8], what: &str) -> bool {
-    let path = PathBuf::from("mutant.glb");
-    match catch_unwind(AssertUnwindSafe(|| reader::read(&path, bytes, None))) {
-        Err(_) => panic!("reader panicked on {what}"),
-        Ok(Ok(take)) => {
-            let s = take.skeleton.as_ref().expect("skeleton");
-            let n = take.frames * s.joints.len();
-            assert_eq!((s.translations.len(), s.rotations.len()), (n, n), "{what}");
-            assert!(
-                s.joints.iter().enumerate().all(|(j, joint)| joint.parent.is_none_or(|p| p < j)),
-                "{what}"
-            );
-            assert!(take.frame_rate.is_finite() && take.frame_rate > 0.0, "{what}");
-            false
-        }
-        Ok(Err(e)) => {
-            let text = e.to_string();
-            let placed = matches!(
-                &e,
-                mocapseg::Error::Parse { place: mocapseg::Place::Byte(_), .. }
-                    | mocapseg::Error::Limit { .. }
-                    | mocapseg::Error::Unsupported { .. }
-            );
-            assert!(placed, "{what}: error names no byte: {text}");
-            assert!(text.starts_with("mutant.glb: "), "{what}: error names no file: {text}");
-            assert!(!text.contains('\n'), "{what}: more than one line: {text}");
-            true
-        }
-    }
-}
+/// A refusal names the mutant and a byte offset; an Ok take holds a skeleton that fits its counts.
+const EXPECT: Expect = Expect { files: &["mutant.glb"], position: Position::Byte, holds: Holds::Skeleton };
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
+/// Reads `bytes` under the shared harness (`tests/support/malformed.rs`); returns whether it was refused.
+fn check(bytes: &[u8], what: &str) -> bool {
+    malformed::check(&EXPECT, what, || reader::read(Path::new("mutant.glb"), bytes, None))
 }
 
 fn corpus() -> Vec<(String, Vec<u8>)> {
@@ -392,17 +346,7 @@ fn truncations_garbage_and_flips() {
         for _ in 0..40 {
             let cut = rng.below(b.len());
             assert!(check(&b[..cut], &format!("{name} cut at byte {cut}")), "{name}: cut at {cut} read");
-            let mut m = b.clone();
-            let at = rng.below(m.len());
-            let junk: Vec<u8> = (0..1 + rng.below(8)).map(|_| rng.next() as u8).collect();
-            m.splice(at..at, junk);
-            check(&m, &format!("{name}: garbage at {at}"));
-            let mut m = b.clone();
-            for _ in 0..1 + rng.below(4) {
-                let i = rng.below(m.len());
-                m[i] ^= 1 << rng.below(8);
-            }
-            check(&m, &format!("{name}: flipped bytes"));
+            rng.garbage_and_flips(&b, &name, check);
         }
     }
 }
@@ -527,15 +471,12 @@ fn inspect_lists_the_takes_and_take_chooses_one() {
 /// naming the glTF file (a buffer URI that names no file was refused naming only that file).
 #[test]
 fn fuzz_findings_are_refused_naming_the_gltf() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/gltf");
-    let mut n = 0;
-    for entry in std::fs::read_dir(&dir).expect("tests/malformed/gltf") {
-        let p = entry.expect("entry").path();
-        let bytes = std::fs::read(&p).expect("finding");
-        let e = reader::read(Path::new("finding.gltf"), &bytes, None).expect_err("malformed").to_string();
-        assert!(e.starts_with("finding.gltf: "), "{}: {e}", p.display());
-        assert!(!e.contains('\n'), "{}: {e}", p.display());
-        n += 1;
+    const FINDING: Expect =
+        Expect { files: &["finding.gltf"], position: Position::Byte, holds: Holds::Skeleton };
+    for (p, bytes) in malformed::findings("gltf") {
+        let refused = malformed::check(&FINDING, &p.display().to_string(), || {
+            reader::read(Path::new("finding.gltf"), &bytes, None)
+        });
+        assert!(refused, "{}: read, expected a refusal", p.display());
     }
-    assert!(n >= 1, "no finding in {}", dir.display());
 }

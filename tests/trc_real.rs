@@ -9,23 +9,18 @@
 //! reads no marker where the header says `NumMarkers 0` (the BTK "nomarkers" file): that file is checked
 //! against BTK's values only.
 
+#[path = "support/shared_data.rs"]
+mod shared_data;
 #[path = "support/tools.rs"]
 mod tools;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use mocapseg::Take;
 use mocapseg::read::{ReadOptions, trc};
 
 fn data_dir() -> Option<PathBuf> {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/trc");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} not found (the shared test corpus is not in this checkout)", d.display());
-        None
-    }
+    shared_data::path("trc")
 }
 
 fn files(dir: &Path) -> Vec<PathBuf> {
@@ -57,11 +52,7 @@ fn every_trc_file_agrees_with_trc_data_reader() {
     for path in files(&dir) {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let take = mocapseg::read::open(&path, &ReadOptions::default()).unwrap();
-        let out = Command::new(&py)
-            .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/trc_oracle.py"))
-            .arg(&path)
-            .output()
-            .unwrap();
+        let out = tools::run_script(&py, "trc_oracle.py", &path);
         if !out.status.success()
             && tools::tool_missing(&format!("trc-data-reader ({})", String::from_utf8_lossy(&out.stderr)))
         {
