@@ -64,6 +64,11 @@ fn stack_name(s: &ufbx::AnimStack) -> String {
     n.strip_prefix("AnimStack::").unwrap_or(n).to_string()
 }
 
+/// ufbx may use this many bytes of memory per byte of the file ...
+const MEMORY_PER_BYTE: usize = 64;
+/// ... and at least this many.
+const MEMORY_FLOOR: usize = 16 << 20;
+
 /// Checks the binary container (header, top-level records) so that damage is named by its byte offset,
 /// then loads the scene with ufbx, converted to metres, right-handed, +Y up.
 fn load(path: &Path, bytes: &[u8]) -> Result<ufbx::SceneRoot> {
@@ -72,7 +77,14 @@ fn load(path: &Path, bytes: &[u8]) -> Result<ufbx::SceneRoot> {
     } else {
         check_ascii(path, bytes)?;
     }
+    // ufbx allocates what the file's array headers declare; a damaged length asked it for 32 GB (fuzz
+    // finding 9). Its memory limit refuses that before the allocation, at a bound that real files stay
+    // far under: 64 times the file, and at least 16 MiB.
+    let limit = bytes.len().saturating_mul(MEMORY_PER_BYTE).max(MEMORY_FLOOR);
+    let allocator = || ufbx::AllocatorOpts { memory_limit: limit, ..Default::default() };
     let opts = ufbx::LoadOpts {
+        temp_allocator: allocator(),
+        result_allocator: allocator(),
         ignore_geometry: true,
         ignore_embedded: true,
         load_external_files: false,
@@ -84,8 +96,16 @@ fn load(path: &Path, bytes: &[u8]) -> Result<ufbx::SceneRoot> {
     ufbx::load_memory(bytes, opts).map_err(|e| {
         let info = e.info();
         let description: &str = &e.description;
-        let message =
-            if info.is_empty() { description.to_string() } else { format!("{description} ({info})") };
+        let message = if e.type_ == ufbx::ErrorType::MemoryLimit {
+            format!(
+                "loading it takes more than {} MiB ({MEMORY_PER_BYTE} times the file's size): a damaged array length? ({description})",
+                limit >> 20
+            )
+        } else if info.is_empty() {
+            description.to_string()
+        } else {
+            format!("{description} ({info})")
+        };
         Error::Parse {
             file: path.to_path_buf(),
             place: Place::Whole,
