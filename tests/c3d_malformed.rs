@@ -237,6 +237,27 @@ fn a_header_pointing_past_the_end_is_refused() {
     assert!(e.contains("the parameter section cannot be found") && e.contains("past the end"), "{e}");
 }
 
+/// Fuzz finding 10: a count held in a float parameter past what 16 bits hold, in a take of no frames, so
+/// that the data section's length bounds nothing. `ROTATION:USED` 3e7 made 30 million joints (32 s and
+/// 10 GB; 1e12 aborted on a 24-TB allocation): the rotations are left, with a warning naming the count;
+/// `POINT:USED` 3e7 is refused in one line.
+#[test]
+fn counts_past_sixteen_bits_are_not_believed() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/c3d");
+    let bytes = std::fs::read(dir.join("fuzz-rotation-count-3e7.c3d")).unwrap();
+    let take = c3d::read(Path::new("r.c3d"), &bytes).unwrap();
+    assert!(take.skeleton.is_none() || take.skeleton.as_ref().is_some_and(|s| s.joints.is_empty()));
+    assert!(
+        take.warnings.iter().any(|w| w.contains("ROTATION:USED 30000000 is not a segment count")),
+        "{:?}",
+        take.warnings
+    );
+    let bytes = std::fs::read(dir.join("fuzz-point-count-3e7.c3d")).unwrap();
+    let e = c3d::read(Path::new("p.c3d"), &bytes).unwrap_err().to_string();
+    assert!(e.starts_with("p.c3d: byte 2: POINT:USED 30000000 is not a point count"), "{e}");
+    assert!(!e.contains('\n'), "{e}");
+}
+
 /// Every sample flagged invalid although the coordinates are real (Simi): no motion and a warning naming
 /// the option; with the option, the coordinates are points and a warning says so.
 #[test]

@@ -44,6 +44,9 @@ use crate::{Error, Result};
 /// One C3D block: the unit of the header, parameter and data sections.
 pub const BLOCK: usize = 512;
 
+/// The most points or analog channels a C3D counts: what its 16-bit words hold.
+pub const MAX_COUNT: usize = 65535;
+
 /// What the reader may be told.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Options {
@@ -635,6 +638,16 @@ fn parse_head(path: &Path, head: &[u8], file_len: usize) -> Result<Head> {
         header.points as f64,
         find(&groups, "POINT", "USED").and_then(first_unsigned),
     );
+    // A count past 16 bits is in no C3D (the header's word and an int16 parameter hold at most 65535), and a
+    // take of no frames cannot bound it by the file's length: a float POINT:USED of 3e7 would name 30
+    // million markers.
+    if points_f > MAX_COUNT as f64 {
+        return Err(Error::limit(
+            path,
+            2,
+            format!("POINT:USED {points_f} is not a point count (at most {MAX_COUNT}, the 16-bit limit)"),
+        ));
+    }
     let points = points_f.max(0.0) as usize;
     let mut scale = pick(
         &mut warnings,
@@ -677,6 +690,13 @@ fn parse_head(path: &Path, head: &[u8], file_len: usize) -> Result<Head> {
     let analog_rate_p = find(&groups, "ANALOG", "RATE").and_then(|p| numbers(p).first().copied());
     let (mut channels, mut per_frame) = match (analog_used, header.analog_per_frame) {
         (Some(c), _) => {
+            if c > MAX_COUNT as f64 {
+                return Err(Error::limit(
+                    path,
+                    2,
+                    format!("ANALOG:USED {c} is not a channel count (at most {MAX_COUNT}, the 16-bit limit)"),
+                ));
+            }
             let c = c.max(0.0) as usize;
             let spf = match analog_rate_p {
                 Some(r) if c > 0 && r.is_finite() && r > 0.0 => (r / rate).round().max(1.0) as usize,

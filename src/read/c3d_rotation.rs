@@ -39,13 +39,23 @@ pub struct Located {
     pub labels: Vec<String>,
 }
 
+/// The most segments `ROTATION:USED` may name: what a 16-bit count holds.
+pub const MAX_SEGMENTS: usize = 65535;
+
 /// Finds the rotation data from the parameters: `Ok(None)` when the file has none, `Err(warning)` when it
 /// has some this reader leaves.
 pub fn locate(groups: &[ParameterGroup], l: &Layout, file_len: usize) -> Result<Option<Located>, String> {
     let Some(used) = find(groups, "ROTATION", "USED").and_then(|p| numbers(p).first().copied()) else {
         return Ok(None);
     };
-    let used = used.max(0.0) as usize;
+    if used.is_nan() || used > MAX_SEGMENTS as f64 {
+        // With no frames the data section bounds nothing, so the count itself must be bounded: a float
+        // ROTATION:USED of 3e7 made 30 million joints (32 s, 10 GB; fuzz finding 10).
+        return Err(format!(
+            "ROTATION:USED {used} is not a segment count (at most {MAX_SEGMENTS}, the 16-bit limit): rotations not read"
+        ));
+    }
+    let used = used as usize;
     if used == 0 {
         return Ok(None);
     }
@@ -59,7 +69,7 @@ pub fn locate(groups: &[ParameterGroup], l: &Layout, file_len: usize) -> Result<
     if !l.float {
         return Err("ROTATION data in integer storage is not read".into());
     }
-    let offset = (start.max(1.0) as usize - 1) * BLOCK;
+    let offset = (start.max(1.0) as usize - 1).saturating_mul(BLOCK);
     let per_frame = used * FLOATS * 4;
     let fit = file_len.saturating_sub(offset) / per_frame;
     if fit < l.frames {
