@@ -119,6 +119,27 @@ fn fuzz_findings_are_refused_with_their_line() {
     }
 }
 
+/// Fuzz finding 11 (target `convert`): a take whose first data row is frame -30551019 read, and the TRC
+/// written from it (OrigDataStartFrame -30551019) was refused on reading back. A negative start frame is a
+/// frame number like the Frame# column's, and the round trip keeps it.
+#[test]
+fn a_negative_first_frame_writes_and_reads_back() {
+    let s = b"PathFileType\t4t\nRaA\tCameraRate\taaSr\n5\t1\t1103\nFrame#\t4\n\x0b-030551019\t4";
+    let take = mocapseg::read::trc::read(Path::new("neg.trc"), s).unwrap();
+    assert_eq!(take.first_frame, -30551019);
+    let text = mocapseg::write::trc::to_string(&take, "back.trc").unwrap();
+    assert!(text.lines().nth(2).is_some_and(|l| l.split('\t').nth(6) == Some("-30551019")), "{text}");
+    let back = mocapseg::read::trc::read(Path::new("back.trc"), text.as_bytes()).unwrap();
+    assert_eq!((back.first_frame, back.frames), (take.first_frame, take.frames));
+    let e = mocapseg::read::trc::read(
+        Path::new("f.trc"),
+        b"PathFileType\t4\nDataRate\tOrigDataStartFrame\n100\t1.5\nFrame#\tTime\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("f.trc: line 3: OrigDataStartFrame '1.5': expected a whole frame number"), "{e}");
+}
+
 #[test]
 fn a_coordinate_beyond_f32_is_refused_not_made_infinite() {
     let s = "PathFileType\t4\t(X/Y/Z)\tx\nDataRate\tUnits\n100\tmm\nFrame#\tTime\tA\n\n1\t0\t1e39\t0\t0\n";

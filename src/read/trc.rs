@@ -193,7 +193,12 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Take> {
     };
     let num_frames = count_of("NumFrames")?;
     let num_markers = count_of("NumMarkers")?;
-    count_of("OrigDataStartFrame")?;
+    // A frame number, which may be negative as the Frame# column's may (fuzz finding 11: a take whose
+    // first row is frame -30551019 was written with that start and then refused on reading back).
+    if let Some(v) = value_of("OrigDataStartFrame") {
+        v.parse::<i64>()
+            .map_err(|_| err(3, format!("OrigDataStartFrame '{v}': expected a whole frame number")))?;
+    }
     let (unit, mpu, unit_origin) = match value_of("Units") {
         Some(u) => match metres_per_unit(u) {
             Some(m) => (u.to_string(), m, "file"),
