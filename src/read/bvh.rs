@@ -197,6 +197,101 @@ struct Conv {
     joints: usize,
 }
 
+/// The take's size from which motion rows are parsed on several threads (values: frames × channels).
+/// Below it, the threads cost more than they save: about 100,000 values take a few milliseconds.
+const PARALLEL_VALUES: usize = 100_000;
+
+/// One motion row as parsed, and the buffers that turn it into joint samples.
+struct RowScratch {
+    /// Each value as an exact mantissa, and the power of ten that divides it.
+    row: Vec<f64>,
+    pows: Vec<u8>,
+    /// Half-angle sines and cosines for the whole row in one branch-free loop of their own (from the
+    /// table: fewer operations than the full kernel), then composed per joint.
+    angles: Vec<f64>,
+    sines: Vec<f64>,
+    cosines: Vec<f64>,
+    table: HalfAngles,
+}
+
+impl RowScratch {
+    fn new(conv: &Conv) -> Self {
+        RowScratch {
+            row: vec![0.0; conv.channels],
+            pows: vec![0; conv.channels],
+            angles: vec![0.0; conv.rot_at.len()],
+            sines: vec![0.0; conv.rot_at.len()],
+            cosines: vec![0.0; conv.rot_at.len()],
+            table: HalfAngles::new(),
+        }
+    }
+
+    /// Appends the joint samples of the row last parsed into `self.row`.
+    #[inline]
+    fn convert(
+        &mut self,
+        conv: &Conv,
+        translations: &mut Vec<Vector3<f64>>,
+        rotations: &mut Vec<UnitQuaternion<f64>>,
+    ) {
+        let RowScratch { row, pows, angles, sines, cosines, table } = self;
+        let value = |k: usize| -> (f64, usize) {
+            (row.get(k).copied().unwrap_or(0.0), pows.get(k).map_or(0, |&p| p as usize))
+        };
+        for (a, &k) in angles.iter_mut().zip(&conv.rot_at) {
+            // An angle only feeds a sine and a cosine: the reciprocal power of ten (a product, not a
+            // division; within an ulp of the exact quotient) is plenty.
+            let (m, p) = value(k);
+            let v = m * RECIP10[p.min(RECIP10.len() - 1)];
+            *a = if v.abs() > 2.0e9 { v % 720.0 } else { v };
+        }
+        for ((a, s), c) in angles.iter().zip(sines.iter_mut()).zip(cosines.iter_mut()) {
+            (*s, *c) = table.sin_cos(*a);
+        }
+        for p in &conv.plan {
+            let mut t = p.offset;
+            for &(k, a) in &p.positions {
+                // Positions are exact: the correctly rounded quotient, then the unit.
+                let (m, p) = value(k);
+                t[a] = m / POW10.get(p).copied().unwrap_or(1.0) * conv.mpu;
+            }
+            let half = |i: usize| {
+                let i = p.first_angle + i;
+                (cosines.get(i).copied().unwrap_or(1.0), sines.get(i).copied().unwrap_or(0.0))
+            };
+            let q = match *p.axes.as_slice() {
+                // Three rotations, nearly every joint of every file: the first axis quaternion as it
+                // is, then two products, no branch on the angles.
+                [a, b, c] => {
+                    let (c0, s0) = half(0);
+                    let mut q = [c0, 0.0, 0.0, 0.0];
+                    if let Some(v) = q.get_mut(a + 1) {
+                        *v = s0;
+                    }
+                    let (c1, s1) = half(1);
+                    let q = mul_axis(q, b, c1, s1);
+                    let (c2, s2) = half(2);
+                    mul_axis(q, c, c2, s2)
+                }
+                _ => {
+                    // w, x, y, z
+                    let mut q = [1.0f64, 0.0, 0.0, 0.0];
+                    for (i, &a) in p.axes.iter().enumerate() {
+                        let (cs, sn) = half(i);
+                        // Zero angles are common (fingers, the T-pose frame): skip the product.
+                        if sn != 0.0 {
+                            q = mul_axis(q, a, cs, sn);
+                        }
+                    }
+                    q
+                }
+            };
+            translations.push(t);
+            rotations.push(UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3])));
+        }
+    }
+}
+
 /// How one joint's sample is made from a motion row, decided once per file rather than per channel per
 /// frame.
 struct JointPlan {
@@ -798,81 +893,98 @@ impl<'a> Parser<'a> {
         Ok(Skeleton { joints, translations, rotations })
     }
 
-    /// Parses and converts `frames` motion rows into local translations and rotations.
+    /// Parses and converts `frames` motion rows into local translations and rotations: split among
+    /// threads when the take is large ([`Parser::rows_parallel`]), else in one pass.
     #[allow(clippy::type_complexity)]
     fn rows(&mut self, conv: &Conv, frames: usize) -> Result<(Vec<Vector3<f64>>, Vec<UnitQuaternion<f64>>)> {
+        if let Some(out) = self.rows_parallel(conv, frames) {
+            return Ok(out);
+        }
         let nj = conv.joints;
         let mut translations: Vec<Vector3<f64>> = Vec::with_capacity(frames * nj);
         let mut rotations: Vec<UnitQuaternion<f64>> = Vec::with_capacity(frames * nj);
-        let mut row = vec![0.0f64; conv.channels];
-        // Each value as an exact mantissa and the power of ten that divides it.
-        let mut pows = vec![0u8; conv.channels];
-        // Half-angle sines and cosines for the whole row in one branch-free loop of their own (from the
-        // table: fewer operations than the full kernel), then composed per joint.
-        let mut angles = vec![0.0f64; conv.rot_at.len()];
-        let mut sines = vec![0.0f64; conv.rot_at.len()];
-        let mut cosines = vec![0.0f64; conv.rot_at.len()];
-        let table = HalfAngles::new();
+        let mut scratch = RowScratch::new(conv);
         for f in 0..frames {
             if conv.channels > 0 {
-                self.row(&mut row, &mut pows, f, frames)?;
+                self.row(&mut scratch.row, &mut scratch.pows, f, frames)?;
             }
-            let value = |k: usize| -> (f64, usize) {
-                (row.get(k).copied().unwrap_or(0.0), pows.get(k).map_or(0, |&p| p as usize))
-            };
-            for (a, &k) in angles.iter_mut().zip(&conv.rot_at) {
-                // An angle only feeds a sine and a cosine: the reciprocal power of ten (a product, not a
-                // division; within an ulp of the exact quotient) is plenty.
-                let (m, p) = value(k);
-                let v = m * RECIP10[p.min(RECIP10.len() - 1)];
-                *a = if v.abs() > 2.0e9 { v % 720.0 } else { v };
-            }
-            for ((a, s), c) in angles.iter().zip(sines.iter_mut()).zip(cosines.iter_mut()) {
-                (*s, *c) = table.sin_cos(*a);
-            }
-            for p in &conv.plan {
-                let mut t = p.offset;
-                for &(k, a) in &p.positions {
-                    // Positions are exact: the correctly rounded quotient, then the unit.
-                    let (m, p) = value(k);
-                    t[a] = m / POW10.get(p).copied().unwrap_or(1.0) * conv.mpu;
-                }
-                let half = |i: usize| {
-                    let i = p.first_angle + i;
-                    (cosines.get(i).copied().unwrap_or(1.0), sines.get(i).copied().unwrap_or(0.0))
-                };
-                let q = match *p.axes.as_slice() {
-                    // Three rotations, nearly every joint of every file: the first axis quaternion as it
-                    // is, then two products, no branch on the angles.
-                    [a, b, c] => {
-                        let (c0, s0) = half(0);
-                        let mut q = [c0, 0.0, 0.0, 0.0];
-                        if let Some(v) = q.get_mut(a + 1) {
-                            *v = s0;
-                        }
-                        let (c1, s1) = half(1);
-                        let q = mul_axis(q, b, c1, s1);
-                        let (c2, s2) = half(2);
-                        mul_axis(q, c, c2, s2)
-                    }
-                    _ => {
-                        // w, x, y, z
-                        let mut q = [1.0f64, 0.0, 0.0, 0.0];
-                        for (i, &a) in p.axes.iter().enumerate() {
-                            let (cs, sn) = half(i);
-                            // Zero angles are common (fingers, the T-pose frame): skip the product.
-                            if sn != 0.0 {
-                                q = mul_axis(q, a, cs, sn);
-                            }
-                        }
-                        q
-                    }
-                };
-                translations.push(t);
-                rotations.push(UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3])));
-            }
+            scratch.convert(conv, &mut translations, &mut rotations);
         }
         Ok((translations, rotations))
+    }
+
+    /// The motion rows parsed in a few pieces at once, for takes of at least [`PARALLEL_VALUES`] values
+    /// when more than one thread is free: the rest of the file is cut at line ends into one piece per
+    /// thread, and each piece is parsed as its own run of rows. This takes only the plain case, where the
+    /// pieces hold exactly `frames` well-formed rows and nothing else but blank lines; then the result is
+    /// the serial pass's, value for value (the same row parser and converter, rows in the same order).
+    /// Anything else (a bad row, too few or too many rows, a line with only `\r` endings that cannot be
+    /// cut) returns None, and the serial pass reads the file again to say what and where, with its line.
+    #[allow(clippy::type_complexity)]
+    fn rows_parallel(
+        &mut self,
+        conv: &Conv,
+        frames: usize,
+    ) -> Option<(Vec<Vector3<f64>>, Vec<UnitQuaternion<f64>>)> {
+        use rayon::prelude::*;
+        let threads = rayon::current_num_threads().min(8);
+        if threads < 2 || conv.channels == 0 || frames.saturating_mul(conv.channels) < PARALLEL_VALUES {
+            return None;
+        }
+        let b = self.b;
+        let start = self.pos;
+        let len = b.len() - start;
+        // Piece k ends just after the first line end at or past start + len * (k + 1) / threads.
+        let mut bounds = vec![start];
+        for k in 1..threads {
+            let at = (start + len / threads * k).max(*bounds.last()?);
+            let end = b[at..].iter().position(|&c| c == b'\n').map_or(b.len(), |i| at + i + 1);
+            bounds.push(end);
+        }
+        bounds.push(b.len());
+        let nj = conv.joints;
+        let path = self.path;
+        let pieces: Vec<Option<(Vec<Vector3<f64>>, Vec<UnitQuaternion<f64>>)>> = bounds
+            .par_windows(2)
+            .map(|w| {
+                let mut sub = Parser { path, b: &b[..w[1]], pos: w[0], line: 1 };
+                let mut scratch = RowScratch::new(conv);
+                // A piece holds about its share of the rows; none may hold more than the take.
+                let guess = (frames / threads + 1) * nj;
+                let mut translations = Vec::with_capacity(guess);
+                let mut rotations = Vec::with_capacity(guess);
+                let mut rows = 0usize;
+                loop {
+                    sub.skip_ws();
+                    if sub.pos >= sub.b.len() {
+                        break;
+                    }
+                    if rows == frames {
+                        return None;
+                    }
+                    sub.row(&mut scratch.row, &mut scratch.pows, rows, frames).ok()?;
+                    scratch.convert(conv, &mut translations, &mut rotations);
+                    rows += 1;
+                }
+                Some((translations, rotations))
+            })
+            .collect();
+        let mut translations: Vec<Vector3<f64>> = Vec::with_capacity(frames * nj);
+        let mut rotations: Vec<UnitQuaternion<f64>> = Vec::with_capacity(frames * nj);
+        for piece in pieces {
+            let (t, r) = piece?;
+            translations.extend_from_slice(&t);
+            rotations.extend_from_slice(&r);
+        }
+        if translations.len() != frames * nj {
+            return None;
+        }
+        // What follows the rows is blank: the serial pass would leave the parser at the end too.
+        self.line += b[start..].iter().filter(|&&c| c == b'\n').count();
+        self.pos = b.len();
+        #[cfg(test)]
+        tests::PARALLEL_READS.with(|n| n.set(n.get() + 1));
+        Some((translations, rotations))
     }
 
     /// Parses one motion row of exactly `row.len()` values, skipping blank lines before it.
@@ -1428,6 +1540,115 @@ mod tests {
         let (l, m) = bad(format!("{H1}Frames: 1\nFrame Time: 0.1\n1 2,5 3\n").as_bytes());
         assert_eq!(l, 10);
         assert!(m.contains("expected a number, found '2,5'"), "{m}");
+    }
+
+    /// A take past [`PARALLEL_VALUES`]: 21 joints of 3 rotations (and the root's position), `frames`
+    /// rows of varied numbers, with `eol` line ends.
+    fn big_take(frames: usize, eol: &str) -> String {
+        let mut s = format!(
+            "HIERARCHY{eol}ROOT j0{eol}{{{eol}OFFSET 0 0 0{eol}CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation{eol}"
+        );
+        for j in 1..21 {
+            s += &format!(
+                "JOINT j{j}{eol}{{{eol}OFFSET 0 1.5 0{eol}CHANNELS 3 Zrotation Xrotation Yrotation{eol}"
+            );
+        }
+        s += &format!("End Site{eol}{{{eol}OFFSET 0 1 0{eol}}}{eol}");
+        for _ in 0..21 {
+            s += &format!("}}{eol}");
+        }
+        s += &format!("MOTION{eol}Frames: {frames}{eol}Frame Time: 0.008333{eol}");
+        for f in 0..frames {
+            let row: Vec<String> =
+                (0..66).map(|k| format!("{:.4}", ((f * 66 + k) as f64 * 0.7361).sin() * 170.0)).collect();
+            s += &row.join(" ");
+            s += eol;
+        }
+        s
+    }
+
+    thread_local! {
+        /// How many reads on this thread took the parallel path to its end.
+        pub static PARALLEL_READS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+
+    /// Whatever `read` gives, as comparable text: the take's every bit and its warnings, or the error;
+    /// and whether the parallel path gave it.
+    fn outcome(bytes: &[u8], threads: usize) -> (String, bool) {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let before = PARALLEL_READS.with(|n| n.get());
+            let text = outcome_text(bytes);
+            (text, PARALLEL_READS.with(|n| n.get()) > before)
+        })
+    }
+
+    fn outcome_text(bytes: &[u8]) -> String {
+        match read(Path::new("t.bvh"), bytes, &opts("cm")) {
+            Ok(t) => {
+                let sk = t.skeleton.unwrap();
+                let mut h = format!("{} frames, {:?}; ", t.frames, t.warnings);
+                for (v, q) in sk.translations.iter().zip(&sk.rotations) {
+                    for c in v.iter().chain(q.coords.iter()) {
+                        h += &format!("{:x} ", c.to_bits());
+                    }
+                }
+                h
+            }
+            Err(e) => format!("error: {e}"),
+        }
+    }
+
+    /// The motion rows parsed on several threads give the one-thread result bit for bit, and every
+    /// damage (a bad value far into the file, a short or long row, rows missing, rows extra, blank lines,
+    /// CRLF) the same take or the same error, with the same line.
+    #[test]
+    fn rows_on_several_threads_are_the_serial_rows() {
+        let frames = 1600; // 1600 x 66 values: past PARALLEL_VALUES
+        assert!(frames * 66 >= PARALLEL_VALUES);
+        let lf = big_take(frames, "\n");
+        let lines: Vec<&str> = lf.split('\n').collect();
+        let motion = lines.iter().position(|l| l.starts_with("Frame Time")).unwrap() + 1;
+        let with_line = |at: usize, f: &dyn Fn(&str) -> String| -> String {
+            let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+            l[at] = f(&l[at]);
+            l.join("\n")
+        };
+        let late = motion + frames * 3 / 4;
+        let cases: Vec<(&str, String)> = vec![
+            ("plain", lf.clone()),
+            ("crlf", big_take(frames, "\r\n")),
+            ("no final line end", lf.trim_end().to_string()),
+            ("blank lines between rows", with_line(motion + frames / 2, &|l| format!("{l}\n\n  \t\n"))),
+            ("trailing blank lines", format!("{lf}\n\n   \n")),
+            ("a bad value late", with_line(late, &|l| l.replacen(' ', " 1,5 ", 1))),
+            ("a short row late", with_line(late, &|l| l.rsplit_once(' ').unwrap().0.to_string())),
+            ("a long row late", with_line(late, &|l| format!("{l} 7"))),
+            ("NaN late", with_line(late, &|l| l.replacen(' ', " nan ", 1).replacen(' ', "", 1))),
+            ("rows missing", lines[..motion + frames - 5].join("\n")),
+            ("rows extra", format!("{lf}1 2 3\n4 5 6\n")),
+            ("a row split in two", with_line(motion + frames / 3, &|l| l.replacen(' ', "\n", 1))),
+        ];
+        let mut read_ok = 0;
+        for (k, (what, text)) in cases.iter().enumerate() {
+            let (one, serial) = outcome(text.as_bytes(), 1);
+            let (four, parallel) = outcome(text.as_bytes(), 4);
+            assert!(!serial, "{what}: one thread never takes the parallel path");
+            // The plain cases are read in parallel; every damaged one falls back to the serial pass.
+            assert_eq!(parallel, k < 5, "{what}: parallel path taken: {parallel}");
+            assert_eq!(one.len(), four.len(), "{what}: {}", &four[..four.len().min(300)]);
+            assert!(
+                one == four,
+                "{what}: one thread and four differ:\n{}\n{}",
+                &one[..300.min(one.len())],
+                &four[..300.min(four.len())]
+            );
+            read_ok += !one.starts_with("error") as usize;
+        }
+        // The damaged cases do fail, and with a line (so the comparison above compared errors).
+        assert_eq!(read_ok, 6, "plain, crlf, no final line end, two blank-line cases, rows extra read");
+        let (e, _) = outcome(cases[5].1.as_bytes(), 4);
+        assert!(e.contains(&format!("line {}:", late + 1)) && e.contains("'1,5'"), "{e}");
     }
 
     #[test]
