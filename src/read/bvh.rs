@@ -226,13 +226,14 @@ impl RowScratch {
         }
     }
 
-    /// Appends the joint samples of the row last parsed into `self.row`.
+    /// Writes the joint samples of the row last parsed into `self.row` into `translations` and
+    /// `rotations`, one per joint.
     #[inline]
     fn convert(
         &mut self,
         conv: &Conv,
-        translations: &mut Vec<Vector3<f64>>,
-        rotations: &mut Vec<UnitQuaternion<f64>>,
+        translations: &mut [Vector3<f64>],
+        rotations: &mut [UnitQuaternion<f64>],
     ) {
         let RowScratch { row, pows, angles, sines, cosines, table } = self;
         let value = |k: usize| -> (f64, usize) {
@@ -248,7 +249,7 @@ impl RowScratch {
         for ((a, s), c) in angles.iter().zip(sines.iter_mut()).zip(cosines.iter_mut()) {
             (*s, *c) = table.sin_cos(*a);
         }
-        for p in &conv.plan {
+        for ((p, t_out), r_out) in conv.plan.iter().zip(translations).zip(rotations) {
             let mut t = p.offset;
             for &(k, a) in &p.positions {
                 // Positions are exact: the correctly rounded quotient, then the unit.
@@ -286,8 +287,8 @@ impl RowScratch {
                     q
                 }
             };
-            translations.push(t);
-            rotations.push(UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3])));
+            *t_out = t;
+            *r_out = UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3]));
         }
     }
 }
@@ -897,94 +898,96 @@ impl<'a> Parser<'a> {
     /// threads when the take is large ([`Parser::rows_parallel`]), else in one pass.
     #[allow(clippy::type_complexity)]
     fn rows(&mut self, conv: &Conv, frames: usize) -> Result<(Vec<Vector3<f64>>, Vec<UnitQuaternion<f64>>)> {
-        if let Some(out) = self.rows_parallel(conv, frames) {
-            return Ok(out);
-        }
         let nj = conv.joints;
-        let mut translations: Vec<Vector3<f64>> = Vec::with_capacity(frames * nj);
-        let mut rotations: Vec<UnitQuaternion<f64>> = Vec::with_capacity(frames * nj);
+        let mut translations = vec![Vector3::zeros(); frames * nj];
+        let mut rotations = vec![UnitQuaternion::identity(); frames * nj];
+        if self.rows_parallel(conv, frames, &mut translations, &mut rotations) {
+            return Ok((translations, rotations));
+        }
         let mut scratch = RowScratch::new(conv);
-        for f in 0..frames {
+        let rows = translations.chunks_exact_mut(nj.max(1)).zip(rotations.chunks_exact_mut(nj.max(1)));
+        for (f, (t, r)) in rows.enumerate() {
             if conv.channels > 0 {
                 self.row(&mut scratch.row, &mut scratch.pows, f, frames)?;
             }
-            scratch.convert(conv, &mut translations, &mut rotations);
+            scratch.convert(conv, t, r);
         }
         Ok((translations, rotations))
     }
 
     /// The motion rows parsed in a few pieces at once, for takes of at least [`PARALLEL_VALUES`] values
     /// when more than one thread is free: the rest of the file is cut at line ends into one piece per
-    /// thread, and each piece is parsed as its own run of rows. This takes only the plain case, where the
-    /// pieces hold exactly `frames` well-formed rows and nothing else but blank lines; then the result is
-    /// the serial pass's, value for value (the same row parser and converter, rows in the same order).
-    /// Anything else (a bad row, too few or too many rows, a line with only `\r` endings that cannot be
-    /// cut) returns None, and the serial pass reads the file again to say what and where, with its line.
-    #[allow(clippy::type_complexity)]
+    /// thread, each piece's rows are counted (its line ends) and parsed into their own frames of the
+    /// take. This takes only the plain case: every piece but the last holds exactly as many rows as
+    /// lines, and the last the remaining rows of `frames` and then nothing but blank lines. Then the
+    /// result is the serial pass's, value for value (the same row parser and converter, each row into
+    /// its own frame), and this returns true. Anything else (a bad row, rows missing or extra, a blank
+    /// line between rows, line ends of `\r` alone that cannot be cut) returns false, and the serial pass
+    /// reads the rows again to say what and where, with its line.
     fn rows_parallel(
         &mut self,
         conv: &Conv,
         frames: usize,
-    ) -> Option<(Vec<Vector3<f64>>, Vec<UnitQuaternion<f64>>)> {
+        translations: &mut [Vector3<f64>],
+        rotations: &mut [UnitQuaternion<f64>],
+    ) -> bool {
         use rayon::prelude::*;
         let threads = rayon::current_num_threads().min(8);
-        if threads < 2 || conv.channels == 0 || frames.saturating_mul(conv.channels) < PARALLEL_VALUES {
-            return None;
+        let nj = conv.joints;
+        if threads < 2
+            || nj == 0
+            || conv.channels == 0
+            || frames.saturating_mul(conv.channels) < PARALLEL_VALUES
+        {
+            return false;
         }
         let b = self.b;
         let start = self.pos;
         let len = b.len() - start;
-        // Piece k ends just after the first line end at or past start + len * (k + 1) / threads.
-        let mut bounds = vec![start];
-        for k in 1..threads {
-            let at = (start + len / threads * k).max(*bounds.last()?);
-            let end = b[at..].iter().position(|&c| c == b'\n').map_or(b.len(), |i| at + i + 1);
-            bounds.push(end);
+        // Piece k ends just after the first line end at or past start + len * (k + 1) / threads; it
+        // holds as many rows as line ends, the last piece the rest.
+        let mut pieces = Vec::with_capacity(threads);
+        let (mut from, mut first_row) = (start, 0usize);
+        let (mut t_rest, mut r_rest) = (translations, rotations);
+        for k in 1..=threads {
+            let (end, rows) = if k == threads {
+                (b.len(), frames - first_row)
+            } else {
+                let at = (start + len / threads * k).max(from);
+                let end = b[at..].iter().position(|&c| c == b'\n').map_or(b.len(), |i| at + i + 1);
+                (end, b[from..end].iter().filter(|&&c| c == b'\n').count())
+            };
+            if first_row + rows > frames {
+                return false;
+            }
+            let (t, t_next) = std::mem::take(&mut t_rest).split_at_mut(rows * nj);
+            let (r, r_next) = std::mem::take(&mut r_rest).split_at_mut(rows * nj);
+            (t_rest, r_rest) = (t_next, r_next);
+            pieces.push((from, end, first_row, t, r));
+            (from, first_row) = (end, first_row + rows);
         }
-        bounds.push(b.len());
-        let nj = conv.joints;
         let path = self.path;
-        let pieces: Vec<Option<(Vec<Vector3<f64>>, Vec<UnitQuaternion<f64>>)>> = bounds
-            .par_windows(2)
-            .map(|w| {
-                let mut sub = Parser { path, b: &b[..w[1]], pos: w[0], line: 1 };
-                let mut scratch = RowScratch::new(conv);
-                // A piece holds about its share of the rows; none may hold more than the take.
-                let guess = (frames / threads + 1) * nj;
-                let mut translations = Vec::with_capacity(guess);
-                let mut rotations = Vec::with_capacity(guess);
-                let mut rows = 0usize;
-                loop {
-                    sub.skip_ws();
-                    if sub.pos >= sub.b.len() {
-                        break;
-                    }
-                    if rows == frames {
-                        return None;
-                    }
-                    sub.row(&mut scratch.row, &mut scratch.pows, rows, frames).ok()?;
-                    scratch.convert(conv, &mut translations, &mut rotations);
-                    rows += 1;
+        let ok = pieces.into_par_iter().all(|(from, end, first_row, t, r)| {
+            let mut sub = Parser { path, b: &b[..end], pos: from, line: 1 };
+            let mut scratch = RowScratch::new(conv);
+            for (f, (t, r)) in t.chunks_exact_mut(nj).zip(r.chunks_exact_mut(nj)).enumerate() {
+                if sub.row(&mut scratch.row, &mut scratch.pows, first_row + f, frames).is_err() {
+                    return false;
                 }
-                Some((translations, rotations))
-            })
-            .collect();
-        let mut translations: Vec<Vector3<f64>> = Vec::with_capacity(frames * nj);
-        let mut rotations: Vec<UnitQuaternion<f64>> = Vec::with_capacity(frames * nj);
-        for piece in pieces {
-            let (t, r) = piece?;
-            translations.extend_from_slice(&t);
-            rotations.extend_from_slice(&r);
-        }
-        if translations.len() != frames * nj {
-            return None;
+                scratch.convert(conv, t, r);
+            }
+            sub.skip_ws();
+            sub.pos == end
+        });
+        if !ok {
+            return false;
         }
         // What follows the rows is blank: the serial pass would leave the parser at the end too.
         self.line += b[start..].iter().filter(|&&c| c == b'\n').count();
         self.pos = b.len();
         #[cfg(test)]
         tests::PARALLEL_READS.with(|n| n.set(n.get() + 1));
-        Some((translations, rotations))
+        true
     }
 
     /// Parses one motion row of exactly `row.len()` values, skipping blank lines before it.
@@ -1634,8 +1637,9 @@ mod tests {
             let (one, serial) = outcome(text.as_bytes(), 1);
             let (four, parallel) = outcome(text.as_bytes(), 4);
             assert!(!serial, "{what}: one thread never takes the parallel path");
-            // The plain cases are read in parallel; every damaged one falls back to the serial pass.
-            assert_eq!(parallel, k < 5, "{what}: parallel path taken: {parallel}");
+            // The plain cases are read in parallel; a blank line between rows (which throws the line
+            // count off) and every damaged case fall back to the serial pass.
+            assert_eq!(parallel, [0, 1, 2, 4].contains(&k), "{what}: parallel path taken: {parallel}");
             assert_eq!(one.len(), four.len(), "{what}: {}", &four[..four.len().min(300)]);
             assert!(
                 one == four,

@@ -941,10 +941,12 @@ impl GltfDocument {
         if frames > 0 {
             // Rotations of every joint, contiguous in time per joint.
             let start = self.begin_view();
-            self.bin.reserve(joints.len() * frames * 16);
-            for j in 0..joints.len() {
+            self.bin.resize(start + joints.len() * frames * 16, 0);
+            // One joint's keys: normalized, and each in the hemisphere of the one before, so that linear
+            // interpolation takes the short way.
+            let encode = |j: usize, out: &mut [u8]| {
                 let mut previous: Option<[f64; 4]> = None;
-                for f in 0..frames {
+                for (f, key) in out.chunks_exact_mut(16).enumerate() {
                     let q = skeleton.rotations[skeleton.index(f, j)].coords;
                     let mut q = [q.x, q.y, q.z, q.w];
                     let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
@@ -955,13 +957,23 @@ impl GltfDocument {
                         q.iter_mut().for_each(|c| *c = -*c);
                     }
                     previous = Some(q);
-                    // One 16-byte append per key rather than four of 4.
-                    let mut key = [0u8; 16];
                     for (dst, c) in key.chunks_exact_mut(4).zip(q) {
                         dst.copy_from_slice(&(c as f32).to_le_bytes());
                     }
-                    self.bin.extend_from_slice(&key);
                 }
+            };
+            // The joints are independent: on several threads when there are enough keys to pay for them.
+            if joints.len() * frames >= PARALLEL_KEYS {
+                use rayon::prelude::*;
+                self.bin[start..]
+                    .par_chunks_exact_mut(frames * 16)
+                    .enumerate()
+                    .for_each(|(j, out)| encode(j, out));
+            } else {
+                self.bin[start..]
+                    .chunks_exact_mut(frames * 16)
+                    .enumerate()
+                    .for_each(|(j, out)| encode(j, out));
             }
             let view = self.end_view(start, "joint rotations", None);
             for j in 0..joints.len() {
@@ -1355,6 +1367,9 @@ fn invalid(take: &Take, message: String) -> Error {
 /// The longest clip or marker name the annotation writes, in UTF-8 bytes (Blender's name limit).
 pub const NAME_BYTES: usize = 63;
 
+/// The rotation keys (joints × frames) from which a skeleton's keys are encoded on several threads.
+const PARALLEL_KEYS: usize = 50_000;
+
 /// `text` cut to at most `bytes` UTF-8 bytes on a character boundary.
 fn cut_bytes(text: &str, bytes: usize) -> &str {
     let mut end = text.len().min(bytes);
@@ -1592,6 +1607,22 @@ mod tests {
             assert_eq!(u32::from_le_bytes(want[8..12].try_into().unwrap()) as usize, want.len());
         }
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A skeleton of at least PARALLEL_KEYS keys is encoded on several threads into the same bytes as on
+    /// one (hemisphere flips included: the chain's second joint alternates sign).
+    #[test]
+    fn rotation_keys_on_several_threads_are_the_serial_bytes() {
+        let frames = PARALLEL_KEYS / 2 + 7;
+        let t = take(frames, Some(chain(frames)), None);
+        let glb = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| to_glb(&t, &GltfOptions::default()).unwrap())
+        };
+        assert!(2 * frames >= PARALLEL_KEYS);
+        let one = glb(1);
+        assert!(one.len() > 32 * frames);
+        assert!(one == glb(4), "one thread and four encode different bytes");
     }
 
     #[test]
