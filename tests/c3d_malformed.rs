@@ -240,7 +240,7 @@ fn a_header_pointing_past_the_end_is_refused() {
 /// Fuzz finding 10: a count held in a float parameter past what 16 bits hold, in a take of no frames, so
 /// that the data section's length bounds nothing. `ROTATION:USED` 3e7 made 30 million joints (32 s and
 /// 10 GB; 1e12 aborted on a 24-TB allocation): the rotations are left, with a warning naming the count;
-/// `POINT:USED` 3e7 is refused in one line.
+/// `POINT:USED` 3e7 is refused in one line. Rotations of a take of no frames are left too.
 #[test]
 fn counts_past_sixteen_bits_are_not_believed() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/c3d");
@@ -249,6 +249,18 @@ fn counts_past_sixteen_bits_are_not_believed() {
     assert!(take.skeleton.is_none() || take.skeleton.as_ref().is_some_and(|s| s.joints.is_empty()));
     assert!(
         take.warnings.iter().any(|w| w.contains("ROTATION:USED 30000000 is not a segment count")),
+        "{:?}",
+        take.warnings
+    );
+    // Fuzz finding 12: 32,277 segments (21 labels) and no frame to pose them; every writer then took
+    // 0.45 s in the fuzzer's instrumented build. No frames: no rotations.
+    let bytes = std::fs::read(dir.join("fuzz-rotation-segments-without-frames.c3d")).unwrap();
+    let take = c3d::read(Path::new("r.c3d"), &bytes).unwrap();
+    assert!(take.skeleton.is_none() && take.frames == 0);
+    assert!(
+        take.warnings
+            .iter()
+            .any(|w| w == "ROTATION: 32277 segments but the take has no frames: rotations not read"),
         "{:?}",
         take.warnings
     );

@@ -59,6 +59,11 @@ pub fn locate(groups: &[ParameterGroup], l: &Layout, file_len: usize) -> Result<
     if used == 0 {
         return Ok(None);
     }
+    if l.frames == 0 {
+        // No frame to read a rotation from, so no pose to give the segments: a skeleton of only names
+        // (and, past the labels, invented ones; fuzz finding 12 named 32,277 from a 2-KB file) is not made.
+        return Err(format!("ROTATION: {used} segments but the take has no frames: rotations not read"));
+    }
     let Some(start) = find(groups, "ROTATION", "DATA_START").and_then(|p| numbers(p).first().copied()) else {
         return Err("ROTATION:USED without ROTATION:DATA_START: rotations not read".into());
     };
