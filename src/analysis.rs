@@ -447,7 +447,7 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         paths: done.iter_mut().map(|d| d.path.take()).collect(),
     };
     let mut annotation = annotate(take.frame_rate, take.frames, &segs, &markers, &words, options)?;
-    let seconds = |f: usize| if take.frame_rate > 0.0 { f as f64 / take.frame_rate } else { 0.0 };
+    let seconds = |f: usize| frame_seconds(f, take.frame_rate);
     for (body, d) in annotation.bodies.iter_mut().zip(&done) {
         body.frame = Some(d.frame.clone());
         body.contacts = d
@@ -474,6 +474,11 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         }
     }
     Ok((annotation, timings))
+}
+
+/// The time of frame `f` from the take's start, seconds (0 at a rate that is not positive).
+fn frame_seconds(f: usize, frame_rate: f64) -> f64 {
+    if frame_rate > 0.0 { f as f64 / frame_rate } else { 0.0 }
 }
 
 /// The take's points in the world for the contacts, and which of them make each body: a marker body's
@@ -761,7 +766,7 @@ fn annotate(
     words: &Orientation,
     options: &Options,
 ) -> Result<Annotation> {
-    let seconds = |f: usize| if frame_rate > 0.0 { f as f64 / frame_rate } else { 0.0 };
+    let seconds = |f: usize| frame_seconds(f, frame_rate);
     let (solver, segments_k, bound) = match options.solver {
         Solver::K(k) => ("segments", Some(k), None),
         Solver::MaxError(d) => ("max-error", None, Some(d)),
@@ -1053,7 +1058,7 @@ fn cycle_episodes(
     bodies: &[BodyAnnotation],
     frame_rate: f64,
 ) -> Vec<EpisodeAnnotation> {
-    let seconds = |f: usize| if frame_rate > 0.0 { f as f64 / frame_rate } else { 0.0 };
+    let seconds = |f: usize| frame_seconds(f, frame_rate);
     found
         .iter()
         .map(|c| {
@@ -1255,7 +1260,7 @@ fn episodes_at(
     frame_rate: f64,
 ) -> Vec<EpisodeAnnotation> {
     let eps = ve::episodes(symbols, cuts);
-    let seconds = |f: usize| if frame_rate > 0.0 { f as f64 / frame_rate } else { 0.0 };
+    let seconds = |f: usize| frame_seconds(f, frame_rate);
     eps.into_iter()
         .filter_map(|e| {
             let start = intervals.get(e.start)?[0];

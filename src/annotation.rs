@@ -277,7 +277,6 @@ mod tests {
                 threshold: Some(2.0),
             },
             bodies: vec![BodyAnnotation {
-                contacts: Vec::new(),
                 name: "LeftKnee".into(),
                 markers: vec!["LeftAnkle".into()],
                 model: "newton".into(),
@@ -296,6 +295,7 @@ mod tests {
                     label: Some("LeftKnee swings back, slowing".into()),
                 }],
                 episodes: vec![],
+                contacts: Vec::new(),
                 frame: Some("skeleton".into()),
                 bound: None,
                 bound_reason: None,

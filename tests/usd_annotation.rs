@@ -106,7 +106,6 @@ fn fixed_body(take: &Take, name: &str, markers: Vec<String>, len: usize, b: usiz
         episodes.push(episode(rate, (g % 2) as u32, first.start, last.end, symbols));
     }
     BodyAnnotation {
-        contacts: Vec::new(),
         name: name.into(),
         markers,
         model: "linear".into(),
@@ -115,6 +114,7 @@ fn fixed_body(take: &Take, name: &str, markers: Vec<String>, len: usize, b: usiz
         total_error: segments.iter().map(|s| s.error).sum(),
         segments,
         episodes,
+        contacts: Vec::new(),
         frame: None,
         bound: None,
         bound_reason: None,
@@ -200,7 +200,6 @@ fn synthetic_annotation(take: &Take) -> Annotation {
     ];
     // Starts late, leaves a gap, overlaps (the later start covers), stops before the end.
     bodies.push(BodyAnnotation {
-        contacts: Vec::new(),
         name: "mixamorig:Hips".into(),
         markers: vec!["mixamorig:Hips".into()],
         model: "linear".into(),
@@ -214,6 +213,7 @@ fn synthetic_annotation(take: &Take) -> Annotation {
             s(40, 50, Some(1), Some("rise")),
         ],
         episodes: vec![episode(rate, 3, 5, 20, vec![1]), episode(rate, 4, 25, 50, vec![2, 1])],
+        contacts: Vec::new(),
         frame: None,
         bound: None,
         bound_reason: None,

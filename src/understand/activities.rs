@@ -481,7 +481,6 @@ mod tests {
 
     fn body(name: &str, segments: Vec<SegmentAnnotation>) -> BodyAnnotation {
         BodyAnnotation {
-            contacts: Vec::new(),
             name: name.into(),
             markers: vec![],
             model: "newton".into(),
@@ -493,6 +492,7 @@ mod tests {
             bound_reason: None,
             segments,
             episodes: vec![],
+            contacts: Vec::new(),
         }
     }
 

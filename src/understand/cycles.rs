@@ -142,7 +142,6 @@ mod tests {
 
     fn body(name: &str, cuts: &[usize], symbols: &[u32]) -> BodyAnnotation {
         BodyAnnotation {
-            contacts: Vec::new(),
             name: name.into(),
             markers: vec![],
             model: "newton".into(),
@@ -165,6 +164,7 @@ mod tests {
                 })
                 .collect(),
             episodes: vec![],
+            contacts: Vec::new(),
             frame: None,
             bound: None,
             bound_reason: None,

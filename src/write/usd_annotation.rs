@@ -476,7 +476,6 @@ mod tests {
             bodies: bodies
                 .into_iter()
                 .map(|(name, markers, segments)| BodyAnnotation {
-                    contacts: Vec::new(),
                     name: name.into(),
                     markers: markers.into_iter().map(String::from).collect(),
                     model: "linear".into(),
@@ -485,6 +484,7 @@ mod tests {
                     total_error: 0.0,
                     segments,
                     episodes: vec![],
+                    contacts: Vec::new(),
                     frame: None,
                     bound: None,
                     bound_reason: None,
