@@ -240,7 +240,8 @@ fn a_header_pointing_past_the_end_is_refused() {
 /// Fuzz finding 10: a count held in a float parameter past what 16 bits hold, in a take of no frames, so
 /// that the data section's length bounds nothing. `ROTATION:USED` 3e7 made 30 million joints (32 s and
 /// 10 GB; 1e12 aborted on a 24-TB allocation): the rotations are left, with a warning naming the count;
-/// `POINT:USED` 3e7 is refused in one line. Rotations of a take of no frames are left too.
+/// `POINT:USED` 3e7 is refused in one line. Rotations of a take of no frames are left too, and its
+/// points and channels past their labels.
 #[test]
 fn counts_past_sixteen_bits_are_not_believed() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/c3d");
@@ -263,6 +264,21 @@ fn counts_past_sixteen_bits_are_not_believed() {
             .any(|w| w == "ROTATION: 32277 segments but the take has no frames: rotations not read"),
         "{:?}",
         take.warnings
+    );
+    // Fuzz finding 13: a header of 65,499 points, no labels and no frames; no point is made up.
+    let bytes = std::fs::read(dir.join("fuzz-points-without-frames.c3d")).unwrap();
+    let take = c3d::read(Path::new("p.c3d"), &bytes).unwrap();
+    assert!(take.markers.as_ref().is_none_or(|m| m.count() == 0) && take.frames == 0);
+    assert!(
+        take.warnings.iter().any(|w| w
+            == "the take has no frames, and POINT:LABELS names 0 of its 65499 points; kept the named ones"),
+        "{:?}",
+        take.warnings
+    );
+    assert!(
+        take.warnings
+            .iter()
+            .any(|w| w.ends_with("guessed mm from no coordinate to judge by, so the C3D default"))
     );
     let bytes = std::fs::read(dir.join("fuzz-point-count-3e7.c3d")).unwrap();
     let e = c3d::read(Path::new("p.c3d"), &bytes).unwrap_err().to_string();

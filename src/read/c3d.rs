@@ -648,7 +648,7 @@ fn parse_head(path: &Path, head: &[u8], file_len: usize) -> Result<Head> {
             format!("POINT:USED {points_f} is not a point count (at most {MAX_COUNT}, the 16-bit limit)"),
         ));
     }
-    let points = points_f.max(0.0) as usize;
+    let mut points = points_f.max(0.0) as usize;
     let mut scale = pick(
         &mut warnings,
         "the point scale (POINT:SCALE)",
@@ -845,6 +845,16 @@ fn parse_head(path: &Path, head: &[u8], file_len: usize) -> Result<Head> {
 
     // Labels and descriptions.
     let mut labels = strings_multi(&groups, "POINT", "LABELS").unwrap_or_default();
+    if frames == 0 && labels.len() < points {
+        // A take of no frames has no sample of any point: what is left of a point without a label is a
+        // made-up name. Those are not made (fuzz finding 13: a 3-KB header of 65,499 points, and every
+        // writer then wrote 65,499 names).
+        warnings.push(format!(
+            "the take has no frames, and POINT:LABELS names {} of its {points} points; kept the named ones",
+            labels.len()
+        ));
+        points = labels.len();
+    }
     if labels.len() < points {
         if has_params {
             warnings.push(format!(
@@ -881,6 +891,17 @@ fn parse_head(path: &Path, head: &[u8], file_len: usize) -> Result<Head> {
     let mut events = parameter_events(&groups, &mut warnings);
     events.extend(header.events.iter().cloned());
 
+    if frames == 0 && channels > 0 {
+        // The same for analog channels without a label in a take of no frames.
+        let named = strings_multi(&groups, "ANALOG", "LABELS").map_or(0, |l| l.len());
+        if named < channels {
+            warnings.push(format!(
+                "the take has no frames, and ANALOG:LABELS names {named} of its {channels} channels; kept the \
+                 named ones"
+            ));
+            channels = named;
+        }
+    }
     let analog = if channels > 0 {
         Some(analog_meta(&groups, channels, rate * per_frame as f64, analog_unsigned, &mut warnings))
     } else {
@@ -1214,14 +1235,15 @@ fn finish(path: &Path, mut head: Head, mut samples: Samples, options: &Options) 
         Some((u, Some(m))) => (u.to_string(), m, "file"),
         other => {
             let (g, p95) = guess_unit(&samples.positions);
+            let basis = if p95.is_nan() {
+                "no coordinate to judge by, so the C3D default".to_string()
+            } else {
+                format!("the data (95th percentile |coordinate| {p95:.3})")
+            };
             match other {
-                Some((u, None)) => warnings.push(format!(
-                    "POINT:UNITS {u:?} is not a known length unit; guessed {g} from the data (95th percentile \
-                     |coordinate| {p95:.3})"
-                )),
-                _ => warnings.push(format!(
-                    "POINT:UNITS is absent; guessed {g} from the data (95th percentile |coordinate| {p95:.3})"
-                )),
+                Some((u, None)) => warnings
+                    .push(format!("POINT:UNITS {u:?} is not a known length unit; guessed {g} from {basis}")),
+                _ => warnings.push(format!("POINT:UNITS is absent; guessed {g} from {basis}")),
             }
             (g.to_string(), metres_per_unit(g).unwrap_or(0.001), "guess")
         }
