@@ -45,6 +45,11 @@
 //!
 //! A skeleton with a zero span (a lone joint) gets `cm` with `unit_origin` "default".
 //!
+//! Speed: a motion value is parsed on a fast path that is exact (Clinger's case) and composed into a
+//! quaternion from a table of half-angle sines; a take of at least 100,000 values is parsed in one piece
+//! per rayon thread, cut at line ends, each row into its own frame, when the rows are plain (otherwise
+//! the serial pass reads them, for its messages): the same take bit for bit either way.
+//!
 //! What it leaves to others: the format sniffing ([`crate::read::read_bytes`]), anything past the Take.
 
 use std::path::Path;
