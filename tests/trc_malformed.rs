@@ -140,11 +140,26 @@ fn a_negative_first_frame_writes_and_reads_back() {
     assert!(e.contains("f.trc: line 3: OrigDataStartFrame '1.5': expected a whole frame number"), "{e}");
 }
 
+/// The bound is the largest f32 in metres: 1e42 mm (1e39 m) is refused; 1.7e41 mm (1.7e38 m, fuzz finding
+/// 14: what the TRC writer wrote from a C3D take's f32 metres) reads, writes and reads back.
 #[test]
 fn a_coordinate_beyond_f32_is_refused_not_made_infinite() {
-    let s = "PathFileType\t4\t(X/Y/Z)\tx\nDataRate\tUnits\n100\tmm\nFrame#\tTime\tA\n\n1\t0\t1e39\t0\t0\n";
-    let e = mocapseg::read::trc::read(Path::new("big.trc"), s.as_bytes()).unwrap_err().to_string();
-    assert!(e.contains("big.trc: line 6") && e.contains("out of range"), "{e}");
+    let trc = |v: &str| {
+        format!("PathFileType\t4\t(X/Y/Z)\tx\nDataRate\tUnits\n100\tmm\nFrame#\tTime\tA\n\n1\t0\t{v}\t0\t0\n")
+    };
+    let e = mocapseg::read::trc::read(Path::new("big.trc"), trc("1e42").as_bytes()).unwrap_err().to_string();
+    assert!(
+        e.contains("big.trc: line 6")
+            && e.contains("out of range")
+            && e.contains("at most 3.4028234663852886e41"),
+        "{e}"
+    );
+    let take = mocapseg::read::trc::read(Path::new("big.trc"), trc("1.7e41").as_bytes()).unwrap();
+    let x = take.markers.as_ref().unwrap().positions[0][0];
+    assert!(x.is_finite() && (x as f64 / 1.7e38 - 1.0).abs() < 1e-6, "{x}");
+    let text = mocapseg::write::trc::to_string(&take, "back.trc").unwrap();
+    let back = mocapseg::read::trc::read(Path::new("back.trc"), text.as_bytes()).unwrap();
+    assert_eq!(back.markers.unwrap().positions[0][0], x);
 }
 
 proptest! {

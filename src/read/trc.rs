@@ -86,18 +86,22 @@ fn lines(bytes: &[u8]) -> Vec<(usize, std::borrow::Cow<'_, str>)> {
 }
 
 /// A coordinate cell: `Some(value)`, `None` for a gap (empty or NaN), or an error message.
-fn coordinate(cell: &str) -> std::result::Result<Option<f64>, String> {
+/// `mpu` is the file's metres per unit: the take holds f32 metres, so the bound is the largest f32 in
+/// metres, in the file's unit (fuzz finding 14: a bound of the largest f32 in the file's unit refused a
+/// coordinate of 1.7e41 mm, 1.7e38 m, that the TRC writer had written from a take).
+fn coordinate(cell: &str, mpu: f64) -> std::result::Result<Option<f64>, String> {
     let t = cell.trim();
     let unsigned = t.strip_prefix(['-', '+']).unwrap_or(t);
     if t.is_empty() || unsigned.eq_ignore_ascii_case("nan") {
         return Ok(None);
     }
     match t.parse::<f64>() {
-        // A take holds f32 metres, and every unit is at most a metre: a larger value would become infinite.
-        Ok(v) if v.abs() <= f32::MAX as f64 => Ok(Some(v)),
+        // A take holds f32 metres: a larger value would become infinite.
+        Ok(v) if (v * mpu).abs() <= f32::MAX as f64 => Ok(Some(v)),
         Ok(v) if v.is_finite() => Err(format!(
-            "'{t}' is out of range: expected a coordinate of magnitude at most {:e}, an empty cell or NaN",
-            f32::MAX
+            "'{t}' is out of range: expected a coordinate of magnitude at most {:e} (the largest f32, in \
+             metres), an empty cell or NaN",
+            f32::MAX as f64 / mpu
         )),
         Ok(_) => Err(format!("'{t}' is infinite: expected a coordinate, an empty cell or NaN")),
         Err(_) => Err(format!("'{t}' is not a number: expected a coordinate, an empty cell or NaN")),
@@ -265,7 +269,7 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Take> {
         let used = cols.iter().rposition(|v| !v.is_empty()).map_or(0, |i| i + 1);
         row_start.push(values.len());
         for (k, cell) in cols[..used].iter().enumerate() {
-            let v = coordinate(cell).map_err(|m| err(*n, format!("column {}: {m}", k + 3)))?;
+            let v = coordinate(cell, mpu).map_err(|m| err(*n, format!("column {}: {m}", k + 3)))?;
             values.push(v.unwrap_or(f64::NAN));
         }
         widest = widest.max(used.div_ceil(3));
