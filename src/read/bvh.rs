@@ -903,19 +903,23 @@ impl<'a> Parser<'a> {
     /// threads when the take is large ([`Parser::rows_parallel`]), else in one pass.
     #[allow(clippy::type_complexity)]
     fn rows(&mut self, conv: &Conv, frames: usize) -> Result<(Vec<Vector3<f64>>, Vec<UnitQuaternion<f64>>)> {
-        let nj = conv.joints;
-        let mut translations = vec![Vector3::zeros(); frames * nj];
-        let mut rotations = vec![UnitQuaternion::identity(); frames * nj];
-        if self.rows_parallel(conv, frames, &mut translations, &mut rotations) {
-            return Ok((translations, rotations));
+        if let Some(out) = self.rows_parallel(conv, frames) {
+            return Ok(out);
         }
+        let nj = conv.joints;
+        let mut translations = Vec::with_capacity(frames * nj);
+        let mut rotations = Vec::with_capacity(frames * nj);
+        // One row's samples, appended to the take (no pass over the whole take to fill it first).
+        let mut t = vec![Vector3::zeros(); nj];
+        let mut r = vec![UnitQuaternion::identity(); nj];
         let mut scratch = RowScratch::new(conv);
-        let rows = translations.chunks_exact_mut(nj.max(1)).zip(rotations.chunks_exact_mut(nj.max(1)));
-        for (f, (t, r)) in rows.enumerate() {
+        for f in 0..frames {
             if conv.channels > 0 {
                 self.row(&mut scratch.row, &mut scratch.pows, f, frames)?;
             }
-            scratch.convert(conv, t, r);
+            scratch.convert(conv, &mut t, &mut r);
+            translations.extend_from_slice(&t);
+            rotations.extend_from_slice(&r);
         }
         Ok((translations, rotations))
     }
@@ -926,16 +930,15 @@ impl<'a> Parser<'a> {
     /// take. This takes only the plain case: every piece but the last holds exactly as many rows as
     /// lines, and the last the remaining rows of `frames` and then nothing but blank lines. Then the
     /// result is the serial pass's, value for value (the same row parser and converter, each row into
-    /// its own frame), and this returns true. Anything else (a bad row, rows missing or extra, a blank
-    /// line between rows, line ends of `\r` alone that cannot be cut) returns false, and the serial pass
-    /// reads the rows again to say what and where, with its line.
+    /// its own frame). Anything else (a bad row, rows missing or extra, a blank line between rows, line
+    /// ends of `\r` alone that cannot be cut) returns None, and the serial pass reads the rows again to
+    /// say what and where, with its line.
+    #[allow(clippy::type_complexity)]
     fn rows_parallel(
         &mut self,
         conv: &Conv,
         frames: usize,
-        translations: &mut [Vector3<f64>],
-        rotations: &mut [UnitQuaternion<f64>],
-    ) -> bool {
+    ) -> Option<(Vec<Vector3<f64>>, Vec<UnitQuaternion<f64>>)> {
         use rayon::prelude::*;
         let threads = rayon::current_num_threads().min(8);
         let nj = conv.joints;
@@ -944,8 +947,10 @@ impl<'a> Parser<'a> {
             || conv.channels == 0
             || frames.saturating_mul(conv.channels) < PARALLEL_VALUES
         {
-            return false;
+            return None;
         }
+        let mut translations = vec![Vector3::zeros(); frames * nj];
+        let mut rotations = vec![UnitQuaternion::identity(); frames * nj];
         let b = self.b;
         let start = self.pos;
         let len = b.len() - start;
@@ -953,7 +958,7 @@ impl<'a> Parser<'a> {
         // holds as many rows as line ends, the last piece the rest.
         let mut pieces = Vec::with_capacity(threads);
         let (mut from, mut first_row) = (start, 0usize);
-        let (mut t_rest, mut r_rest) = (translations, rotations);
+        let (mut t_rest, mut r_rest) = (&mut translations[..], &mut rotations[..]);
         for k in 1..=threads {
             let (end, rows) = if k == threads {
                 (b.len(), frames - first_row)
@@ -963,7 +968,7 @@ impl<'a> Parser<'a> {
                 (end, b[from..end].iter().filter(|&&c| c == b'\n').count())
             };
             if first_row + rows > frames {
-                return false;
+                return None;
             }
             let (t, t_next) = std::mem::take(&mut t_rest).split_at_mut(rows * nj);
             let (r, r_next) = std::mem::take(&mut r_rest).split_at_mut(rows * nj);
@@ -985,14 +990,14 @@ impl<'a> Parser<'a> {
             sub.pos == end
         });
         if !ok {
-            return false;
+            return None;
         }
         // What follows the rows is blank: the serial pass would leave the parser at the end too.
         self.line += b[start..].iter().filter(|&&c| c == b'\n').count();
         self.pos = b.len();
         #[cfg(test)]
         tests::PARALLEL_READS.with(|n| n.set(n.get() + 1));
-        true
+        Some((translations, rotations))
     }
 
     /// Parses one motion row of exactly `row.len()` values, skipping blank lines before it.
