@@ -206,7 +206,7 @@ fn features(
 /// to cut.
 fn partition(f: &Features, min_windows: usize, pen: f64) -> Vec<(usize, usize)> {
     let whole = vec![(0, f.windows)];
-    if f.dims == 0 || f.windows < 2 * min_windows {
+    if f.dims == 0 || f.windows < min_windows.saturating_mul(2) {
         return whole;
     }
     let Ok(signal) = Signal::new(f.windows, f.dims, f.data.clone()) else { return whole };
@@ -284,7 +284,8 @@ pub fn ward_ids(sums: &[Vec<f64>], sizes: &[usize], pen: f64) -> Vec<u32> {
 pub fn repetitions(x: &[f64], min_lag: usize) -> Option<usize> {
     let n = x.len();
     let min_lag = min_lag.max(1);
-    if n < 4 * min_lag {
+    // Saturating: the lag comes from the frame rate, which a file may give as 1e30 Hz (fuzz finding 15).
+    if n < min_lag.saturating_mul(4) {
         return None;
     }
     let mean = x.iter().sum::<f64>() / n as f64;
@@ -634,6 +635,9 @@ mod tests {
         let x: Vec<f64> = (0..1200).map(|i| (i as f64 * std::f64::consts::TAU / 100.0).sin()).collect();
         assert_eq!(repetitions(&x, 30), Some(12));
         assert_eq!(repetitions(&vec![1.0; 500], 30), None);
+        // A lag from an absurd frame rate (fuzz finding 15: 4 x lag overflowed): no repetition, no panic.
+        assert_eq!(repetitions(&x, usize::MAX), None);
+        assert_eq!(repetitions(&x, usize::MAX / 3), None);
         // a ramp has no period
         let ramp: Vec<f64> = (0..500).map(|i| i as f64).collect();
         assert_eq!(repetitions(&ramp, 30), None);
