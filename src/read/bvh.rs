@@ -992,8 +992,8 @@ impl<'a> Parser<'a> {
         if !ok {
             return None;
         }
-        // What follows the rows is blank: the serial pass would leave the parser at the end too.
-        self.line += b[start..].iter().filter(|&&c| c == b'\n').count();
+        // What follows the rows is blank: the serial pass would leave the parser at the end too. Its
+        // line is not counted on: past the end, `trailing` has nothing to name.
         self.pos = b.len();
         #[cfg(test)]
         tests::PARALLEL_READS.with(|n| n.set(n.get() + 1));

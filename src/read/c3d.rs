@@ -44,7 +44,7 @@ use crate::{Error, Result};
 /// One C3D block: the unit of the header, parameter and data sections.
 pub const BLOCK: usize = 512;
 
-/// The most points or analog channels a C3D counts: what its 16-bit words hold.
+/// The most points, analog channels or rotation segments a C3D counts: what its 16-bit words hold.
 pub const MAX_COUNT: usize = 65535;
 
 /// What the reader may be told.

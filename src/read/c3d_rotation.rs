@@ -24,7 +24,7 @@ use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
-use crate::read::c3d::{BLOCK, Layout, find, numbers, strings};
+use crate::read::c3d::{BLOCK, Layout, MAX_COUNT, find, numbers, strings};
 use crate::take::{Joint, ParameterGroup, Skeleton, Take, UpAxis};
 
 /// Floats per segment per frame: the 4×4 matrix and the reliability.
@@ -39,20 +39,17 @@ pub struct Located {
     pub labels: Vec<String>,
 }
 
-/// The most segments `ROTATION:USED` may name: what a 16-bit count holds.
-pub const MAX_SEGMENTS: usize = 65535;
-
 /// Finds the rotation data from the parameters: `Ok(None)` when the file has none, `Err(warning)` when it
 /// has some this reader leaves.
 pub fn locate(groups: &[ParameterGroup], l: &Layout, file_len: usize) -> Result<Option<Located>, String> {
     let Some(used) = find(groups, "ROTATION", "USED").and_then(|p| numbers(p).first().copied()) else {
         return Ok(None);
     };
-    if used.is_nan() || used > MAX_SEGMENTS as f64 {
+    if used.is_nan() || used > MAX_COUNT as f64 {
         // With no frames the data section bounds nothing, so the count itself must be bounded: a float
         // ROTATION:USED of 3e7 made 30 million joints (32 s, 10 GB; fuzz finding 10).
         return Err(format!(
-            "ROTATION:USED {used} is not a segment count (at most {MAX_SEGMENTS}, the 16-bit limit): rotations not read"
+            "ROTATION:USED {used} is not a segment count (at most {MAX_COUNT}, the 16-bit limit): rotations not read"
         ));
     }
     let used = used as usize;
