@@ -213,7 +213,7 @@ fn main() -> anyhow::Result<()> {
         for k in gappy.into_iter().chain(steady) {
             objects.push(m.labels[k].clone());
             for &f in &probe {
-                let p = m.positions[m.index(f, k)];
+                let p = m.position(m.index(f, k));
                 let seen = m.valid(f, k) && p.iter().all(|c| c.is_finite());
                 let position = if seen { json!([p[0], p[1], p[2]]) } else { Value::Null };
                 positions

@@ -19,9 +19,10 @@ fn main() -> anyhow::Result<()> {
     }
     if repeat > 1 {
         if let Some(m) = &mut take.markers {
-            m.positions = m.positions.repeat(repeat);
-            m.residuals = m.residuals.repeat(repeat);
-            m.camera_masks = m.camera_masks.repeat(repeat);
+            let f = m.float_mut();
+            f.positions = f.positions.repeat(repeat);
+            f.residuals = f.residuals.repeat(repeat);
+            f.camera_masks = f.camera_masks.repeat(repeat);
         }
         if let Some(a) = &mut take.analog {
             a.data = a.data.repeat(repeat);

@@ -23,16 +23,16 @@ fn main() -> anyhow::Result<()> {
         (vec![], Vec::new(), Vec::new(), Vec::new(), Vec::new());
     if let Some(m) = &take.markers {
         labels = m.labels.clone();
-        positions.reserve(m.positions.len() * 3);
-        for (p, r) in m.positions.iter().zip(&m.residuals) {
+        positions.reserve(m.sample_count() * 3);
+        for (p, r) in m.positions().zip(m.residuals()) {
             let v = src.up_axis.from_y_up([p[0] as f64, p[1] as f64, p[2] as f64]);
             for c in v {
                 positions.push(num(c / src.metres_per_unit));
             }
-            valid.push(*r >= 0.0);
-            residuals.push(num(*r as f64));
+            valid.push(r >= 0.0);
+            residuals.push(num(r as f64));
         }
-        masks = m.camera_masks.clone();
+        masks = (0..m.sample_count()).map(|i| m.camera_mask(i)).collect();
     }
     let analog = take.analog.as_ref().map(|a| {
         json!({

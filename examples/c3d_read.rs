@@ -9,8 +9,9 @@ fn main() -> anyhow::Result<()> {
     let mut sum = 0.0f64;
     let mut valid = 0usize;
     if let Some(m) = &take.markers {
-        for (p, r) in m.positions.iter().zip(&m.residuals) {
-            if *r >= 0.0 {
+        for i in 0..m.sample_count() {
+            if m.residual(i) >= 0.0 {
+                let p = m.position(i);
                 sum += (p[0] + p[1] + p[2]) as f64;
                 valid += 1;
             }

@@ -62,6 +62,7 @@ for o in "$ez_out" "$py_out"; do
 done
 # An int-storage file of the same size (Xsens, 40 markers, > 65535 frames, 320-byte frames): frame counts
 # must agree (a padding block must not read as a frame) and our peak memory is reported; one run, untimed.
+# The Take keeps integer samples compact (take::IntSamples), so the peak is about the file's size.
 BIGI="$OUT/big_int.c3d"
 SRCI=../shared/data/c3d/c3dorg-s34_xsens_AlbertoINT.c3d
 [ -f "$BIGI" ] && [ "$BIGI" -nt ./target/release/examples/c3d_convert ] || \
@@ -75,7 +76,7 @@ warnings.simplefilter('ignore')
 print(ezc3d.c3d(sys.argv[1])['data']['points'].shape[2], c3d.Reader(open(sys.argv[1], 'rb')).frame_count)" "$BIGI")
 echo "int file: $BIGI, $SIZEI bytes; ours $oi, max RSS $mi kB; ezc3d and py-c3d frames: $fi_oracles"
 for f in $fi_oracles; do [ "$f" = "$fi_ours" ] || { echo "FAIL: int file frame count $f vs ours $fi_ours"; exit 1; }; done
-awk -v m="$mi" -v s="$SIZEI" 'BEGIN { printf "int file: our peak memory / file size %.2f (the Take holds 17 bytes per sample, the file 8)\n", m*1024/s }'
+awk -v m="$mi" -v s="$SIZEI" 'BEGIN { printf "int file: our peak memory / file size %.2f (the Take holds the file'"'"'s 8 bytes per sample, decoded as read)\n", m*1024/s }'
 
 T=$(median "${ours_t[@]}"); E=$(median "${ez_t[@]}"); P=$(median "${py_t[@]}")
 M=$(median "${ours_m[@]}"); EM=$(median "${ez_m[@]}"); PM=$(median "${py_m[@]}")

@@ -546,7 +546,7 @@ impl<'a> WorldPoints<'a> {
             if !m.valid(frame, point) {
                 return None;
             }
-            *m.positions.get(m.index(frame, point))?
+            m.get_position(m.index(frame, point))?
         } else {
             *self.skeleton.get(frame * self.per_frame + point - self.markers)?
         };
@@ -627,15 +627,15 @@ fn take_left(take: &Take) -> Option<[f64; 3]> {
     }
     let m = take.markers.as_ref()?;
     let n = m.count();
-    let frames = take.frames.min(m.positions.len() / n.max(1));
+    let frames = take.frames.min(m.sample_count() / n.max(1));
     let seen = |f: usize, i: usize| {
         let k = m.index(f, i);
-        m.residuals.get(k).is_some_and(|r| *r >= 0.0) && m.positions[k].iter().all(|c| c.is_finite())
+        m.get_residual(k).is_some_and(|r| r >= 0.0) && m.position(k).iter().all(|c| c.is_finite())
     };
     let f = (0..frames).find(|&f| 2 * (0..n).filter(|&i| seen(f, i)).count() >= n.max(1))?;
     let points: Vec<(&str, [f64; 3])> = (0..n)
         .filter(|&i| seen(f, i))
-        .map(|i| (m.labels[i].as_str(), m.positions[m.index(f, i)].map(f64::from)))
+        .map(|i| (m.labels[i].as_str(), m.position(m.index(f, i)).map(f64::from)))
         .collect();
     vocabulary::left_from_pairs(&points)
 }

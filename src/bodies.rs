@@ -292,8 +292,8 @@ pub fn marker_key(label: &str) -> String {
 
 fn marker_pos(m: &Markers, frame: usize, i: usize) -> Option<Vector3<f64>> {
     let k = m.index(frame, i);
-    let p = m.positions.get(k)?;
-    let ok = m.residuals.get(k).is_some_and(|r| *r >= 0.0) && p.iter().all(|v| v.is_finite());
+    let p = m.get_position(k)?;
+    let ok = m.get_residual(k).is_some_and(|r| r >= 0.0) && p.iter().all(|v| v.is_finite());
     ok.then(|| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64))
 }
 
@@ -540,7 +540,7 @@ fn body_frames(markers: &Markers, frames: usize, idx: &[usize]) -> Vec<Option<(M
 pub fn marker_bodies(take: &Take, set: &MarkerSet, excluded: &[bool]) -> Bodies {
     let mut out = Bodies::default();
     let Some(markers) = take.markers.as_ref() else { return out };
-    let frames = take.frames.min(markers.positions.len() / markers.count().max(1));
+    let frames = take.frames.min(markers.sample_count() / markers.count().max(1));
     let keys: Vec<String> = markers.labels.iter().map(|l| marker_key(l)).collect();
     let seen: Vec<usize> =
         (0..keys.len()).map(|i| (0..frames).filter(|&f| markers.valid(f, i)).count()).collect();
@@ -599,7 +599,7 @@ fn build_marker_bodies(
     mut out: Bodies,
 ) -> Bodies {
     let Some(markers) = take.markers.as_ref() else { return out };
-    let frames = take.frames.min(markers.positions.len() / markers.count().max(1));
+    let frames = take.frames.min(markers.sample_count() / markers.count().max(1));
     // Each spec's body index in `out.bodies` (its rotation body, or its point body).
     let mut built: Vec<Option<usize>> = Vec::with_capacity(specs.len());
     let mut root_done = false;
@@ -861,13 +861,13 @@ mod tests {
                 }
             }
         }
-        Markers {
-            labels: labels.iter().map(|s| s.to_string()).collect(),
-            descriptions: vec![String::new(); m],
+        Markers::new(
+            labels.iter().map(|s| s.to_string()).collect(),
+            vec![String::new(); m],
             positions,
             residuals,
-            camera_masks: vec![0; frames * m],
-        }
+            vec![0; frames * m],
+        )
     }
 
     /// A pelvis moving rigidly and a thigh swinging about a hip centre fixed in the pelvis.

@@ -210,8 +210,40 @@ pub struct Markers {
     pub labels: Vec<String>,
     /// `POINT:DESCRIPTIONS`, empty strings where absent.
     pub descriptions: Vec<String>,
-    /// Position of every marker at every frame, metres, +Y up, row-major `[frame * labels.len() + marker]`.
-    /// NaN where the marker is missing. f32 keeps a 100 MB file's take within the file's size.
+    /// Every marker at every frame, row-major `[frame * labels.len() + marker]`.
+    pub samples: Samples,
+}
+
+/// The samples of a [`Markers`]: decoded, or as a C3D's integer storage holds them.
+///
+/// Both read the same through [`Markers::position`], [`Markers::residual`] and [`Markers::camera_mask`];
+/// [`Markers::float_mut`] decodes the compact form once, for a stage that changes samples.
+#[derive(Debug, Clone)]
+pub struct Samples {
+    /// Empty while `int` holds the samples.
+    float: FloatSamples,
+    int: Option<IntSamples>,
+}
+
+impl Samples {
+    pub fn float(float: FloatSamples) -> Samples {
+        Samples { float, int: None }
+    }
+
+    pub fn int(int: IntSamples) -> Samples {
+        Samples { float: FloatSamples::default(), int: Some(int) }
+    }
+
+    /// Whether the samples are held compact (a C3D's integer storage).
+    pub fn is_compact(&self) -> bool {
+        self.int.is_some()
+    }
+}
+
+/// Decoded samples, 17 bytes each.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FloatSamples {
+    /// Metres, +Y up; NaN where the marker is missing. f32 keeps a 100 MB file's take within the file's size.
     pub positions: Vec<[f32; 3]>,
     /// Residual as stored in the source (source unit, after scale), negative where invalid.
     pub residuals: Vec<f32>,
@@ -219,7 +251,84 @@ pub struct Markers {
     pub camera_masks: Vec<u8>,
 }
 
+/// A C3D's integer-storage samples as the file holds them, 8 bytes each where [`FloatSamples`] takes 17:
+/// three coordinates and the residual word (camera mask in the high byte, residual / scale in the low one,
+/// negative for a gap). A sample decodes with exactly the arithmetic of a float-storage one: the
+/// coordinate times `|POINT:SCALE|` rounded to f32, then times the unit's metres, turned +Y up, rounded to f32.
+#[derive(Debug, Clone)]
+pub struct IntSamples {
+    words: Vec<[i16; 4]>,
+    scale: f64,
+    metres_per_unit: f64,
+    up_axis: UpAxis,
+}
+
+impl IntSamples {
+    /// `words` as read; `scale` is `|POINT:SCALE|`, `metres_per_unit` the unit's, `up_axis` the source's.
+    pub fn new(words: Vec<[i16; 4]>, scale: f64, metres_per_unit: f64, up_axis: UpAxis) -> IntSamples {
+        IntSamples { words, scale, metres_per_unit, up_axis }
+    }
+
+    /// One coordinate in the source's unit and axes, as a float file would hold it.
+    #[inline]
+    pub fn source(&self, i: usize) -> [f32; 3] {
+        let w = self.words[i];
+        [
+            (w[0] as f64 * self.scale) as f32,
+            (w[1] as f64 * self.scale) as f32,
+            (w[2] as f64 * self.scale) as f32,
+        ]
+    }
+
+    #[inline]
+    fn position(&self, i: usize) -> [f32; 3] {
+        if self.words[i][3] < 0 {
+            return [f32::NAN; 3];
+        }
+        let s = self.source(i);
+        let m = self.metres_per_unit;
+        let v = self.up_axis.to_y_up([s[0] as f64 * m, s[1] as f64 * m, s[2] as f64 * m]);
+        [v[0] as f32, v[1] as f32, v[2] as f32]
+    }
+
+    #[inline]
+    fn residual(&self, i: usize) -> f32 {
+        let w = self.words[i][3];
+        if w < 0 { -1.0 } else { ((w & 0xff) as f64 * self.scale) as f32 }
+    }
+
+    #[inline]
+    fn camera_mask(&self, i: usize) -> u8 {
+        let w = self.words[i][3];
+        if w < 0 { 0 } else { (w >> 8) as u8 }
+    }
+
+    fn decoded(&self) -> FloatSamples {
+        let n = self.words.len();
+        FloatSamples {
+            positions: (0..n).map(|i| self.position(i)).collect(),
+            residuals: (0..n).map(|i| self.residual(i)).collect(),
+            camera_masks: (0..n).map(|i| self.camera_mask(i)).collect(),
+        }
+    }
+}
+
 impl Markers {
+    /// Markers from decoded samples.
+    pub fn new(
+        labels: Vec<String>,
+        descriptions: Vec<String>,
+        positions: Vec<[f32; 3]>,
+        residuals: Vec<f32>,
+        camera_masks: Vec<u8>,
+    ) -> Markers {
+        Markers {
+            labels,
+            descriptions,
+            samples: Samples::float(FloatSamples { positions, residuals, camera_masks }),
+        }
+    }
+
     /// Number of markers.
     pub fn count(&self) -> usize {
         self.labels.len()
@@ -231,10 +340,113 @@ impl Markers {
         frame * self.labels.len() + marker
     }
 
+    /// Number of samples held (frames × markers in a well-formed take).
+    pub fn sample_count(&self) -> usize {
+        match &self.samples.int {
+            None => self.samples.float.positions.len(),
+            Some(s) => s.words.len(),
+        }
+    }
+
+    /// Position of sample `i`, metres, +Y up; NaN where missing. Panics past [`Markers::sample_count`].
+    #[inline]
+    pub fn position(&self, i: usize) -> [f32; 3] {
+        match &self.samples.int {
+            None => self.samples.float.positions[i],
+            Some(s) => s.position(i),
+        }
+    }
+
+    /// [`Markers::position`], or `None` past the samples held.
+    #[inline]
+    pub fn get_position(&self, i: usize) -> Option<[f32; 3]> {
+        (i < self.sample_count()).then(|| self.position(i))
+    }
+
+    /// Residual of sample `i` (source unit), negative where invalid. Panics past [`Markers::sample_count`].
+    #[inline]
+    pub fn residual(&self, i: usize) -> f32 {
+        match &self.samples.int {
+            None => self.samples.float.residuals[i],
+            Some(s) => s.residual(i),
+        }
+    }
+
+    /// [`Markers::residual`], or `None` past the samples held.
+    #[inline]
+    pub fn get_residual(&self, i: usize) -> Option<f32> {
+        match &self.samples.int {
+            None => self.samples.float.residuals.get(i).copied(),
+            Some(s) => (i < s.words.len()).then(|| s.residual(i)),
+        }
+    }
+
+    /// Camera mask byte of sample `i`, 0 where absent. Panics past [`Markers::sample_count`].
+    #[inline]
+    pub fn camera_mask(&self, i: usize) -> u8 {
+        match &self.samples.int {
+            None => self.samples.float.camera_masks[i],
+            Some(s) => s.camera_mask(i),
+        }
+    }
+
+    /// Every sample's position, in order.
+    pub fn positions(&self) -> impl Iterator<Item = [f32; 3]> + '_ {
+        (0..self.sample_count()).map(|i| self.position(i))
+    }
+
+    /// Every sample's residual, in order.
+    pub fn residuals(&self) -> impl Iterator<Item = f32> + '_ {
+        (0..self.sample_count()).map(|i| self.residual(i))
+    }
+
+    /// Whether the arrays agree in length (a reader's or a hand-built take's mistake otherwise), and how
+    /// long each is: `(positions, residuals, camera masks)`.
+    pub fn lengths(&self) -> (usize, usize, usize) {
+        let f = &self.samples.float;
+        match &self.samples.int {
+            None => (f.positions.len(), f.residuals.len(), f.camera_masks.len()),
+            Some(s) => (s.words.len(), s.words.len(), s.words.len()),
+        }
+    }
+
+    /// The samples decoded (a copy only of compact ones).
+    pub fn float(&self) -> std::borrow::Cow<'_, FloatSamples> {
+        match &self.samples.int {
+            None => std::borrow::Cow::Borrowed(&self.samples.float),
+            Some(s) => std::borrow::Cow::Owned(s.decoded()),
+        }
+    }
+
+    /// The samples decoded, for a stage that changes them: compact samples are decoded here, once.
+    pub fn float_mut(&mut self) -> &mut FloatSamples {
+        if let Some(s) = self.samples.int.take() {
+            self.samples.float = s.decoded();
+        }
+        &mut self.samples.float
+    }
+
     /// Whether the marker was seen at that frame.
     #[inline]
     pub fn valid(&self, frame: usize, marker: usize) -> bool {
-        self.residuals[self.index(frame, marker)] >= 0.0
+        self.residual(self.index(frame, marker)) >= 0.0
+    }
+}
+
+/// Samples are equal when they read the same, whichever form holds them.
+impl PartialEq for Samples {
+    fn eq(&self, other: &Samples) -> bool {
+        match (&self.int, &other.int) {
+            (None, None) => self.float == other.float,
+            (Some(a), Some(b)) => {
+                a.words == b.words
+                    && a.scale == b.scale
+                    && a.metres_per_unit == b.metres_per_unit
+                    && a.up_axis == b.up_axis
+            }
+            (Some(a), None) => a.decoded() == other.float,
+            (None, Some(b)) => self.float == b.decoded(),
+        }
     }
 }
 

@@ -4,7 +4,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::take::{Markers, Skeleton, Take, UpAxis};
+use crate::take::{FloatSamples, Markers, Samples, Skeleton, Take, UpAxis};
 use crate::{Error, Result};
 
 /// Multiplies every length in the take by `factor` (offsets, translations, marker positions).
@@ -25,7 +25,7 @@ pub fn scale(take: &mut Take, factor: f64) -> Result<()> {
     }
     if let Some(m) = &mut take.markers {
         let f = factor as f32;
-        for p in &mut m.positions {
+        for p in &mut m.float_mut().positions {
             for c in p.iter_mut() {
                 *c *= f;
             }
@@ -61,7 +61,7 @@ pub fn set_source_up(take: &mut Take, up: UpAxis) {
         }
     }
     if let Some(m) = &mut take.markers {
-        for p in &mut m.positions {
+        for p in &mut m.float_mut().positions {
             let v = fix([p[0] as f64, p[1] as f64, p[2] as f64]);
             *p = [v[0] as f32, v[1] as f32, v[2] as f32];
         }
@@ -150,22 +150,20 @@ fn resample_markers(m: &mut Markers, old_frames: usize, samples: &[(usize, f64)]
         let k = if w > 0.0 { (i + 1).min(old_frames - 1) } else { i };
         for j in 0..n {
             let (a, b) = (i * n + j, k * n + j);
-            let valid = m.residuals[a] >= 0.0 && m.residuals[b] >= 0.0;
+            let valid = m.residual(a) >= 0.0 && m.residual(b) >= 0.0;
             if valid {
-                let (pa, pb) = (m.positions[a], m.positions[b]);
+                let (pa, pb) = (m.position(a), m.position(b));
                 let wf = w as f32;
                 positions.push([0, 1, 2].map(|c| pa[c] + (pb[c] - pa[c]) * wf));
-                residuals.push(m.residuals[a] + (m.residuals[b] - m.residuals[a]) * wf);
+                residuals.push(m.residual(a) + (m.residual(b) - m.residual(a)) * wf);
             } else {
                 positions.push([f32::NAN; 3]);
                 residuals.push(-1.0);
             }
-            masks.push(m.camera_masks[a]);
+            masks.push(m.camera_mask(a));
         }
     }
-    m.positions = positions;
-    m.residuals = residuals;
-    m.camera_masks = masks;
+    m.samples = Samples::float(FloatSamples { positions, residuals, camera_masks: masks });
 }
 
 #[cfg(test)]
@@ -185,13 +183,13 @@ mod tests {
             frames,
             first_frame: 1,
             skeleton: None,
-            markers: Some(Markers {
-                labels: vec!["A".into()],
-                descriptions: vec![String::new()],
+            markers: Some(Markers::new(
+                vec!["A".into()],
+                vec![String::new()],
                 positions,
                 residuals,
-                camera_masks: vec![0; frames],
-            }),
+                vec![0; frames],
+            )),
             events: vec![],
             analog: None,
             source: source(),
@@ -224,8 +222,8 @@ mod tests {
         assert_eq!(t.frames, 11);
         let m = t.markers.as_ref().unwrap();
         // new frame 3 sits halfway between old frames 1 and 2
-        assert!((m.positions[3][0] - 1.5).abs() < 1e-6);
-        assert!((m.positions[3][1] - 3.0).abs() < 1e-6);
+        assert!((m.position(3)[0] - 1.5).abs() < 1e-6);
+        assert!((m.position(3)[1] - 3.0).abs() < 1e-6);
         // old frame 3 is a gap: new frames 5 (2.5), 6 (3.0) and 7 (3.5) touch it
         for f in [5, 6, 7] {
             assert!(!m.valid(f, 0), "frame {f} should be a gap");
@@ -237,7 +235,7 @@ mod tests {
     fn scale_multiplies_lengths_and_metadata() {
         let mut t = take_with_markers(2, 10.0);
         scale(&mut t, 0.5).unwrap();
-        assert_eq!(t.markers.as_ref().unwrap().positions[1], [0.5, 1.0, 0.25]);
+        assert_eq!(t.markers.as_ref().unwrap().position(1), [0.5, 1.0, 0.25]);
         assert_eq!(t.source.metres_per_unit, 0.5);
         assert!(scale(&mut t, -1.0).is_err());
     }

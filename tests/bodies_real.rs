@@ -157,8 +157,8 @@ fn a_blanked_sample_changes_the_segmentation_only_near_it() {
         let mut blanked = take.clone();
         let m = blanked.markers.as_mut().unwrap();
         let i = m.index(frame, lkne);
-        m.positions[i] = [f32::NAN; 3];
-        m.residuals[i] = -1.0;
+        m.float_mut().positions[i] = [f32::NAN; 3];
+        m.float_mut().residuals[i] = -1.0;
         // the explicit bound too, as the case: it must stay feasible
         for options in [defaults(), Options { solver_is_default: false, ..defaults() }] {
             let (after, _) = analysis::analyse_take(&blanked, &options).unwrap();

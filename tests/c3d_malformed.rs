@@ -294,13 +294,13 @@ fn flagged_samples_are_read_only_when_asked() {
     let path = d.join("c3dorg-s16_simi_basketball.c3d");
     let plain = c3d::open(&path).unwrap();
     let m = plain.markers.as_ref().unwrap();
-    assert!(m.residuals.iter().all(|r| *r < 0.0));
+    assert!(m.residuals().all(|r| r < 0.0));
     assert!(plain.warnings.iter().any(|w| w.contains("--ignore-residual")), "{:?}", plain.warnings);
     let read = c3d::open_with(&path, &c3d::Options { ignore_residual: true }).unwrap();
     let m = read.markers.as_ref().unwrap();
-    let valid = m.residuals.iter().filter(|r| **r >= 0.0).count();
-    assert!(valid > m.residuals.len() / 2, "{valid} of {}", m.residuals.len());
-    assert!(m.positions.iter().zip(&m.residuals).all(|(p, r)| *r < 0.0 || p.iter().all(|v| v.is_finite())));
+    let valid = m.residuals().filter(|r| *r >= 0.0).count();
+    assert!(valid > m.sample_count() / 2, "{valid} of {}", m.sample_count());
+    assert!(m.positions().zip(m.residuals()).all(|(p, r)| r < 0.0 || p.iter().all(|v| v.is_finite())));
     assert!(read.warnings.iter().any(|w| w.contains("read as valid points")), "{:?}", read.warnings);
 }
 

@@ -86,13 +86,13 @@ fn check_facts(name: &str, take: &Take, notes: &str, facts: &BTreeMap<String, St
         }
     }
     if let Some(m) = &take.markers {
-        let invalid = m.residuals.iter().filter(|r| **r < 0.0).count();
+        let invalid = m.residuals().filter(|r| *r < 0.0).count();
         let (stated, total) = f("invalid_samples").split_once('/').expect("invalid_samples=a/b");
         // The manifest counts over the frames the data section holds (data_frames), which can exceed the
         // stated count by one (TESTBPI, Xsens): compare counts only where they agree.
         let whole = num(f("data_frames")) as usize == take.frames;
         if whole {
-            assert_eq!(m.residuals.len(), num(total) as usize, "{name}: samples");
+            assert_eq!(m.sample_count(), num(total) as usize, "{name}: samples");
         }
         // The manifest counts residual words < 0; we also make NaN coordinates gaps (float files only).
         if !whole {
@@ -102,8 +102,8 @@ fn check_facts(name: &str, take: &Take, notes: &str, facts: &BTreeMap<String, St
         } else {
             assert!(invalid >= num(stated) as usize, "{name}: invalid samples {invalid} < {stated}");
         }
-        for (p, r) in m.positions.iter().zip(&m.residuals) {
-            assert_eq!(*r < 0.0, p[0].is_nan(), "{name}: a gap is NaN, a valid point is not");
+        for (p, r) in m.positions().zip(m.residuals()) {
+            assert_eq!(r < 0.0, p[0].is_nan(), "{name}: a gap is NaN, a valid point is not");
         }
     }
     let groups: BTreeSet<String> = take.parameters.iter().map(|g| g.name.clone()).collect();
@@ -138,7 +138,7 @@ fn every_real_c3d_reads_with_the_manifest_facts() {
 
 fn same_bits(a: &Take, b: &Take) -> bool {
     let pos = |t: &Take| {
-        t.markers.as_ref().map(|m| m.positions.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>())
+        t.markers.as_ref().map(|m| m.positions().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>())
     };
     pos(a) == pos(b)
         && a.frames == b.frames
@@ -189,19 +189,19 @@ fn assert_round_trip(name: &str, a: &Take, b: &Take) {
             let scale = a.source.point_scale.unwrap().abs();
             let mpu = a.source.metres_per_unit;
             let int = a.source.storage.as_deref() == Some("int");
-            for i in 0..ma.positions.len() {
-                assert_eq!(ma.residuals[i] < 0.0, mb.residuals[i] < 0.0, "{name}: gap at sample {i}");
-                if ma.residuals[i] < 0.0 {
-                    assert!(mb.positions[i][0].is_nan(), "{name}: gap is NaN");
+            for i in 0..ma.sample_count() {
+                assert_eq!(ma.residual(i) < 0.0, mb.residual(i) < 0.0, "{name}: gap at sample {i}");
+                if ma.residual(i) < 0.0 {
+                    assert!(mb.position(i)[0].is_nan(), "{name}: gap is NaN");
                     continue;
                 }
                 assert!(
-                    (ma.residuals[i] - mb.residuals[i]).abs() <= 1e-3 * scale as f32,
+                    (ma.residual(i) - mb.residual(i)).abs() <= 1e-3 * scale as f32,
                     "{name}: residual {i}"
                 );
-                assert_eq!(ma.camera_masks[i], mb.camera_masks[i], "{name}: camera mask {i}");
+                assert_eq!(ma.camera_mask(i), mb.camera_mask(i), "{name}: camera mask {i}");
                 for c in 0..3 {
-                    let (x, y) = (ma.positions[i][c] as f64, mb.positions[i][c] as f64);
+                    let (x, y) = (ma.position(i)[c] as f64, mb.position(i)[c] as f64);
                     // Int: the same 16-bit value, so only float rounding; float: 2 ulps of f32.
                     let tol = if int { 1e-3 * scale * mpu } else { 0.0 } + 2.5e-7 * x.abs().max(1e-30);
                     assert!((x - y).abs() <= tol, "{name}: sample {i} axis {c}: {x} vs {y}");

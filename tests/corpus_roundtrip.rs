@@ -109,7 +109,7 @@ fn node_map(loaded: &Loaded) -> NodeMap {
 
 /// The writer's validity: residual ≥ 0 and a finite position.
 fn take_valid(m: &mocapseg::take::Markers, i: usize) -> bool {
-    m.residuals[i] >= 0.0 && m.positions[i].iter().all(|c| c.is_finite())
+    m.residual(i) >= 0.0 && m.position(i).iter().all(|c| c.is_finite())
 }
 
 fn check_gltf(take: &Take, fig: &mut Figures) {
@@ -171,7 +171,7 @@ fn check_gltf(take: &Take, fig: &mut Figures) {
                     gaps += 1;
                 }
                 if valid && let Some(got) = at(Some(&n)) {
-                    let want = m.positions[i].map(f64::from);
+                    let want = m.position(i).map(f64::from);
                     marker = marker.max((got.coords - nalgebra::Vector3::from(want)).norm());
                 }
             }
@@ -265,25 +265,25 @@ fn check_c3d(a: &Take, fig: &mut Figures) {
         if ma.labels != mb.labels {
             fig.problems.push("C3D back: labels differ".into());
         }
-        if ma.positions.len() != mb.positions.len() {
+        if ma.sample_count() != mb.sample_count() {
             return fig.problems.push("C3D back: sample counts differ".into());
         }
         let float = a.source.storage.as_deref() != Some("int");
         let scale = a.source.point_scale.unwrap_or(1.0).abs();
         let (mut worst, mut same_gaps, mut residuals, mut masks, mut mask_bit7) = (0.0f64, 0, 0, 0, 0usize);
-        for i in 0..ma.positions.len() {
+        for i in 0..ma.sample_count() {
             let (va, vb) = (take_valid(ma, i), take_valid(mb, i));
             same_gaps += usize::from(va == vb);
-            residuals += usize::from(ma.residuals[i] != mb.residuals[i] && (va || vb));
+            residuals += usize::from(ma.residual(i) != mb.residual(i) && (va || vb));
             // Float files keep all 8 mask bits (the residual word is a float there). In an int file the
             // residual word is an int16 whose bit 15 marks a gap, so only there may a valid sample's mask
             // bit 7 be lost; anything else is a difference.
-            let (ka, kb) = (ma.camera_masks[i], mb.camera_masks[i]);
+            let (ka, kb) = (ma.camera_mask(i), mb.camera_mask(i));
             let bit7_lost = !float && ka & 0x80 != 0 && kb == ka & 0x7f;
             masks += usize::from(ka != kb && !bit7_lost);
             mask_bit7 += usize::from(bit7_lost);
             if va && vb {
-                for (x, y) in ma.positions[i].iter().zip(&mb.positions[i]) {
+                for (x, y) in ma.position(i).iter().zip(&mb.position(i)) {
                     let d = (f64::from(*x) - f64::from(*y)).abs();
                     let e = if float {
                         d / ulp(x.abs().max(y.abs()))
@@ -299,7 +299,7 @@ fn check_c3d(a: &Take, fig: &mut Figures) {
         } else {
             fig.c3d_int_scale = Some(worst);
         }
-        fig.c3d_gaps = Some((same_gaps, ma.positions.len()));
+        fig.c3d_gaps = Some((same_gaps, ma.sample_count()));
         fig.c3d_mask_bit7 = mask_bit7;
         if residuals > 0 {
             fig.problems.push(format!("C3D back: {residuals} residuals differ"));

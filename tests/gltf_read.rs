@@ -186,15 +186,15 @@ fn our_marker_glb_round_trips_through_the_take() {
         for f in 0..source.frames {
             for k in 0..sm.count() {
                 let i = sm.index(f, k);
-                let seen = sm.residuals[i] >= 0.0 && sm.positions[i].iter().all(|c| c.is_finite());
+                let seen = sm.residual(i) >= 0.0 && sm.position(i).iter().all(|c| c.is_finite());
                 assert_eq!(tm.valid(f, k), seen, "{} frame {f} marker {k}", path.display());
                 if seen {
                     let d = (0..3)
-                        .map(|c| (sm.positions[i][c] - tm.positions[i][c]).abs() as f64)
+                        .map(|c| (sm.position(i)[c] - tm.position(i)[c]).abs() as f64)
                         .fold(0.0, f64::max);
                     worst = worst.max(d);
                 } else {
-                    assert!(tm.positions[i].iter().all(|c| c.is_nan()));
+                    assert!(tm.position(i).iter().all(|c| c.is_nan()));
                 }
             }
         }

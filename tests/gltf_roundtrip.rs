@@ -335,7 +335,7 @@ fn compare(take: &Take, loaded: &Loaded) -> Worst {
                 let valid = take.frames > 0 && markers.valid(f, m);
                 if valid {
                     assert!((scale - 1.0).abs() < 1e-6, "marker {m} hidden at frame {f} although valid");
-                    let expected = v3(markers.positions[markers.index(f, m)]);
+                    let expected = v3(markers.position(markers.index(f, m)));
                     worst.marker = worst.marker.max((origin(&matrix).coords - expected).norm());
                 } else {
                     assert_eq!(scale, 0.0, "marker {m} shown at frame {f} although missing");
@@ -343,7 +343,7 @@ fn compare(take: &Take, loaded: &Loaded) -> Worst {
                     if take.frames > 0 {
                         let held = (0..f).rev().chain(f..take.frames).find(|&g| markers.valid(g, m));
                         if let Some(g) = held {
-                            let expected = v3(markers.positions[markers.index(g, m)]);
+                            let expected = v3(markers.position(markers.index(g, m)));
                             assert!((origin(&matrix).coords - expected).norm() < TOLERANCE);
                         }
                     }

@@ -155,11 +155,11 @@ fn a_coordinate_beyond_f32_is_refused_not_made_infinite() {
         "{e}"
     );
     let take = mocapseg::read::trc::read(Path::new("big.trc"), trc("1.7e41").as_bytes()).unwrap();
-    let x = take.markers.as_ref().unwrap().positions[0][0];
+    let x = take.markers.as_ref().unwrap().position(0)[0];
     assert!(x.is_finite() && (x as f64 / 1.7e38 - 1.0).abs() < 1e-6, "{x}");
     let text = mocapseg::write::trc::to_string(&take, "back.trc").unwrap();
     let back = mocapseg::read::trc::read(Path::new("back.trc"), text.as_bytes()).unwrap();
-    assert_eq!(back.markers.unwrap().positions[0][0], x);
+    assert_eq!(back.markers.unwrap().position(0)[0], x);
 }
 
 proptest! {

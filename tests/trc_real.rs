@@ -39,7 +39,7 @@ fn source_xyz(take: &Take, f: usize, k: usize) -> Option<[f64; 3]> {
     if !m.valid(f, k) {
         return None;
     }
-    let p = m.positions[m.index(f, k)].map(f64::from);
+    let p = m.position(m.index(f, k)).map(f64::from);
     Some(take.source.up_axis.from_y_up(p).map(|v| v / take.source.metres_per_unit))
 }
 
@@ -110,7 +110,7 @@ fn btk_expectations_and_manifest_counts() {
     assert_eq!(m.labels[3], "genou1_NewMarker3");
     assert!((source_xyz(&t, 83, 1).unwrap()[0] - 301.65476).abs() < 1e-4);
     assert!(source_xyz(&t, 82, 70).is_none());
-    let gaps = |t: &Take| t.markers.as_ref().unwrap().residuals.iter().filter(|r| **r < 0.0).count();
+    let gaps = |t: &Take| t.markers.as_ref().unwrap().residuals().filter(|r| *r < 0.0).count();
     assert_eq!(3 * gaps(&t), 10386, "Knee: blank cells");
     let t = read("osim_mokka_dataWithBlanksForMissingMarkers.trc");
     assert_eq!((t.frames, t.markers.as_ref().unwrap().count()), (464, 40));
@@ -133,10 +133,10 @@ fn same_markers(name: &str, a: &Take, b: &Take) {
     let (ma, mb) = (a.markers.as_ref().unwrap(), b.markers.as_ref().unwrap());
     assert_eq!((a.frames, a.frame_rate, a.first_frame), (b.frames, b.frame_rate, b.first_frame), "{name}");
     assert_eq!(ma.labels.iter().map(|l| l.trim()).collect::<Vec<_>>(), mb.labels, "{name}: labels");
-    for i in 0..ma.positions.len() {
-        assert_eq!(ma.residuals[i] < 0.0, mb.residuals[i] < 0.0, "{name}: gap at sample {i}");
-        if ma.residuals[i] >= 0.0 {
-            assert_eq!(ma.positions[i], mb.positions[i], "{name}: sample {i}");
+    for i in 0..ma.sample_count() {
+        assert_eq!(ma.residual(i) < 0.0, mb.residual(i) < 0.0, "{name}: gap at sample {i}");
+        if ma.residual(i) >= 0.0 {
+            assert_eq!(ma.position(i), mb.position(i), "{name}: sample {i}");
         }
     }
 }
@@ -174,7 +174,7 @@ fn trc_and_c3d_written_as_trc_read_back_the_same() {
     assert_eq!(m.count(), sk.joints.len());
     for f in [0, take.frames / 2, take.frames - 1] {
         for (k, p) in sk.world_positions(f).iter().enumerate() {
-            let q = m.positions[m.index(f, k)];
+            let q = m.position(m.index(f, k));
             assert!((0..3).all(|a| (q[a] as f64 - p[a]).abs() < 1e-6), "frame {f} joint {k}");
         }
     }

@@ -165,8 +165,8 @@ fn cases() -> Vec<Case> {
     for f in 0..30 {
         for k in 20..171 {
             let i = many.index(f, k);
-            many.residuals[i] = -1.0;
-            many.positions[i] = [f32::NAN; 3];
+            many.float_mut().residuals[i] = -1.0;
+            many.float_mut().positions[i] = [f32::NAN; 3];
         }
     }
     big.markers = Some(many);

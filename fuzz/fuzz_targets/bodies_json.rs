@@ -21,9 +21,10 @@ fn take() -> &'static Take {
         take.frames = frames;
         if let Some(m) = take.markers.as_mut() {
             let n = frames * m.count();
-            m.positions.truncate(n);
-            m.residuals.truncate(n);
-            m.camera_masks.truncate(n);
+            let f = m.float_mut();
+            f.positions.truncate(n);
+            f.residuals.truncate(n);
+            f.camera_masks.truncate(n);
         }
         take
     })

@@ -49,16 +49,17 @@ fuzz_target!(|data: &[u8]| {
 fn same(a: &Take, b: &Take) -> bool {
     let bits = |t: &Take| {
         t.markers.as_ref().map(|m| {
-            let p: Vec<u32> = m.positions.iter().flatten().map(|v| v.to_bits()).collect();
-            let r: Vec<u32> = m.residuals.iter().map(|v| v.to_bits()).collect();
-            (p, r, m.camera_masks.clone())
+            let p: Vec<u32> = m.positions().flatten().map(|v| v.to_bits()).collect();
+            let r: Vec<u32> = m.residuals().map(|v| v.to_bits()).collect();
+            let c: Vec<u8> = (0..m.sample_count()).map(|i| m.camera_mask(i)).collect();
+            (p, r, c)
         })
     };
     let analog = |t: &Take| t.analog.as_ref().map(|a| a.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
     let rest = |t: &Take| {
         let mut t = t.clone();
         if let Some(m) = t.markers.as_mut() {
-            (m.positions, m.residuals, m.camera_masks) = (Vec::new(), Vec::new(), Vec::new());
+            m.samples = mocapseg::take::Samples::float(Default::default());
         }
         if let Some(a) = t.analog.as_mut() {
             a.data = Vec::new();

@@ -43,6 +43,6 @@ pub fn check_take(take: &mocapseg::Take) {
     }
     if let Some(m) = &take.markers {
         let n = take.frames * m.count();
-        assert_eq!((m.positions.len(), m.residuals.len()), (n, n), "samples");
+        assert_eq!(m.lengths(), (n, n, n), "samples");
     }
 }

@@ -14,10 +14,10 @@ fuzz_target!(|data: &[u8]| {
         Ok(take) => {
             let m = take.markers.as_ref().expect("a TRC take has markers");
             let n = take.frames * m.count();
-            assert_eq!((m.positions.len(), m.residuals.len(), m.camera_masks.len()), (n, n, n), "samples");
+            assert_eq!(m.lengths(), (n, n, n), "samples");
             assert!(take.frame_rate.is_finite() && take.frame_rate > 0.0, "frame rate {}", take.frame_rate);
-            for (p, r) in m.positions.iter().zip(&m.residuals) {
-                assert_eq!(*r >= 0.0, p.iter().all(|v| v.is_finite()), "a gap and its position disagree");
+            for (p, r) in m.positions().zip(m.residuals()) {
+                assert_eq!(r >= 0.0, p.iter().all(|v| v.is_finite()), "a gap and its position disagree");
             }
         }
         Err(e) => common::check_refusal(&e, "fuzz.trc", common::Where::Line),

@@ -305,7 +305,7 @@ fn convert_one(
 
 /// A take's status before writing, with the reason when it is not `ok`.
 fn classify(take: &mocapseg::Take) -> (Status, Option<String>) {
-    let valid = take.markers.as_ref().map(|m| m.residuals.iter().filter(|r| **r >= 0.0).count());
+    let valid = take.markers.as_ref().map(|m| m.residuals().filter(|r| *r >= 0.0).count());
     let empty = if take.frames == 0 {
         Some("no frames".to_string())
     } else if take.skeleton.is_none() && take.markers.as_ref().is_none_or(|m| m.count() == 0) {

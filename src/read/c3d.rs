@@ -37,7 +37,8 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use crate::take::{
-    Analog, Event, Format, Markers, Parameter, ParameterGroup, ParameterValue, Source, Take, UpAxis,
+    Analog, Event, FloatSamples, Format, IntSamples, Markers, Parameter, ParameterGroup, ParameterValue,
+    Samples as TakeSamples, Source, Take, UpAxis,
 };
 use crate::{Error, Result};
 
@@ -1044,11 +1045,14 @@ struct Counts {
 }
 
 /// Decoded samples: in the source's units and axes until [`finish`], or already resolved (metres, +Y up,
-/// gaps NaN, `counts` filled) when `resolve` was known.
+/// gaps NaN, `counts` filled) when `resolve` was known. Integer storage is kept as the file's words
+/// (`words`, 8 bytes a sample; [`IntSamples`] decodes them on reading), its `counts` filled as it goes.
 struct Samples {
     positions: Vec<[f32; 3]>,
     residuals: Vec<f32>,
     masks: Vec<u8>,
+    words: Vec<[i16; 4]>,
+    ignore_residual: bool,
     analog: Vec<f32>,
     /// Per channel `(scale × gen_scale, offset)`.
     analog_transform: Vec<(f64, f64)>,
@@ -1072,10 +1076,13 @@ impl Samples {
             up_axis: head.up_axis,
             ignore_residual: options.ignore_residual,
         });
+        let (float_n, int_n) = if l.float { (n, 0) } else { (0, n) };
         Samples {
-            positions: Vec::with_capacity(n),
-            residuals: Vec::with_capacity(n),
-            masks: Vec::with_capacity(n),
+            positions: Vec::with_capacity(float_n),
+            residuals: Vec::with_capacity(float_n),
+            masks: Vec::with_capacity(float_n),
+            words: Vec::with_capacity(int_n),
+            ignore_residual: options.ignore_residual,
             analog: Vec::with_capacity(l.frames * l.analog_channels * l.analog_per_frame),
             analog_transform: transform,
             resolve,
@@ -1123,11 +1130,13 @@ impl Samples {
                 }
             } else {
                 for s in pts.chunks_exact(8).filter_map(|s| s.first_chunk::<8>()) {
-                    let x = i16_of([s[0], s[1]]) as f64 * scale;
-                    let y = i16_of([s[2], s[3]]) as f64 * scale;
-                    let z = i16_of([s[4], s[5]]) as f64 * scale;
-                    let word = i16_of([s[6], s[7]]) as i32;
-                    self.push_point([x as f32, y as f32, z as f32], word, scale);
+                    let w = [
+                        i16_of([s[0], s[1]]),
+                        i16_of([s[2], s[3]]),
+                        i16_of([s[4], s[5]]),
+                        i16_of([s[6], s[7]]),
+                    ];
+                    self.push_word(w, scale);
                 }
                 for s in ana.chunks_exact(2).filter_map(|s| s.first_chunk::<2>()) {
                     let raw = if l.analog_unsigned {
@@ -1177,6 +1186,32 @@ impl Samples {
         self.masks.push(mask);
     }
 
+    /// An integer sample kept as its words; `finish`'s counts (and `--ignore-residual`'s revival, which makes
+    /// the word 0: residual 0, no camera) done here, as they do not depend on the unit.
+    #[inline(always)]
+    fn push_word(&mut self, mut w: [i16; 4], scale: f64) {
+        let xyz = [(w[0] as f64 * scale) as f32, (w[1] as f64 * scale) as f32, (w[2] as f64 * scale) as f32];
+        let c = &mut self.counts;
+        let zero = xyz.iter().all(|v| *v == 0.0);
+        if w[3] < 0 && !zero {
+            c.flagged_with_coordinates += 1;
+            if self.ignore_residual {
+                w[3] = 0;
+                c.revived += 1;
+            }
+        }
+        if w[3] >= 0 {
+            c.valid += 1;
+            c.zeros += zero as usize;
+        }
+        self.words.push(w);
+    }
+
+    /// Samples held.
+    fn len(&self) -> usize {
+        self.positions.len() + self.words.len()
+    }
+
     #[inline]
     fn push_analog(&mut self, raw: f64) {
         let channels = self.analog_transform.len().max(1);
@@ -1186,16 +1221,12 @@ impl Samples {
     }
 }
 
-/// Guesses the unit from the data: the 95th percentile of |coordinate| under 50 reads as metres.
-fn guess_unit(positions: &[[f32; 3]]) -> (&'static str, f64) {
-    let step = (positions.len() / 20_000).max(1);
-    let mut values: Vec<f32> = positions
-        .iter()
-        .step_by(step)
-        .flat_map(|p| p.iter().copied())
-        .filter(|v| v.is_finite() && *v != 0.0)
-        .map(f32::abs)
-        .collect();
+/// Guesses the unit from the data (`len` samples, `at` one in the source's unit): the 95th percentile of
+/// |coordinate| under 50 reads as metres.
+fn guess_unit(len: usize, at: impl Fn(usize) -> [f32; 3]) -> (&'static str, f64) {
+    let step = (len / 20_000).max(1);
+    let mut values: Vec<f32> =
+        (0..len).step_by(step).flat_map(at).filter(|v| v.is_finite() && *v != 0.0).map(f32::abs).collect();
     if values.is_empty() {
         return ("mm", f64::NAN);
     }
@@ -1234,7 +1265,16 @@ fn finish(path: &Path, mut head: Head, mut samples: Samples, options: &Options) 
     let (unit, mpu, unit_origin) = match head.unit.as_deref().map(|u| (u, metres_per_unit(u))) {
         Some((u, Some(m))) => (u.to_string(), m, "file"),
         other => {
-            let (g, p95) = guess_unit(&samples.positions);
+            let (g, p95) = if l.float {
+                guess_unit(samples.positions.len(), |i| samples.positions[i])
+            } else {
+                let scale = l.scale.abs();
+                let w = &samples.words;
+                guess_unit(w.len(), |i| {
+                    let v = w[i];
+                    [(v[0] as f64 * scale) as f32, (v[1] as f64 * scale) as f32, (v[2] as f64 * scale) as f32]
+                })
+            };
             let basis = if p95.is_nan() {
                 "no coordinate to judge by, so the C3D default".to_string()
             } else {
@@ -1249,6 +1289,8 @@ fn finish(path: &Path, mut head: Head, mut samples: Samples, options: &Options) 
         }
     };
     let counts = match samples.resolve {
+        // Integer words are counted as they are read, and resolved as they are read from the Take.
+        _ if !l.float => samples.counts,
         // The decoder resolved every sample as it went, with this unit (the file's).
         Some(r) if r.mpu == mpu => samples.counts,
         _ => resolve_samples(&mut samples, head.up_axis, mpu, options.ignore_residual),
@@ -1266,7 +1308,7 @@ fn finish(path: &Path, mut head: Head, mut samples: Samples, options: &Options) 
              (--ignore-residual)"
         ));
     }
-    if valid == 0 && !samples.positions.is_empty() {
+    if valid == 0 && samples.len() > 0 {
         let hint = if flagged_with_coordinates > 0 {
             format!(
                 "; {flagged_with_coordinates} of them hold coordinates, which --ignore-residual reads as valid \
@@ -1278,17 +1320,20 @@ fn finish(path: &Path, mut head: Head, mut samples: Samples, options: &Options) 
         warnings.push(format!(
             "{} all {} samples are invalid (residual word < 0){hint}",
             ALL_INVALID,
-            samples.positions.len()
+            samples.len()
         ));
     }
     let markers = if l.points > 0 {
-        Some(Markers {
-            labels: head.labels,
-            descriptions: head.descriptions,
-            positions: samples.positions,
-            residuals: samples.residuals,
-            camera_masks: samples.masks,
-        })
+        let held = if l.float {
+            TakeSamples::float(FloatSamples {
+                positions: samples.positions,
+                residuals: samples.residuals,
+                camera_masks: samples.masks,
+            })
+        } else {
+            TakeSamples::int(IntSamples::new(samples.words, l.scale.abs(), mpu, head.up_axis))
+        };
+        Some(Markers { labels: head.labels, descriptions: head.descriptions, samples: held })
     } else {
         None
     };
@@ -1625,11 +1670,11 @@ mod tests {
                     let bits = |t: &Take| {
                         t.markers
                             .as_ref()
-                            .map(|m| m.positions.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>())
+                            .map(|m| m.positions().flatten().map(|v| v.to_bits()).collect::<Vec<_>>())
                     };
                     assert_eq!(bits(&a), bits(&b), "{}", path.display());
                     assert_eq!(format!("{a:?}"), format!("{b:?}"), "{}", path.display());
-                    a.markers.map_or(0, |m| m.positions.len())
+                    a.markers.map_or(0, |m| m.sample_count())
                 }
                 (Err(a), Err(b)) => {
                     assert_eq!(a.to_string(), b.to_string());
@@ -1732,16 +1777,85 @@ mod tests {
                 let m = t.markers.as_ref().unwrap();
                 assert_eq!(m.labels, ["A", "B"]);
                 // Z up (default) → Y up: (x, y, z) mm → (x, z, −y) m.
-                let a = m.positions[0];
+                let a = m.position(0);
                 assert!(
                     (a[0] - 0.010).abs() < 1e-7 && (a[1] - 0.030).abs() < 1e-7 && (a[2] + 0.020).abs() < 1e-7
                 );
-                assert_eq!(m.residuals[0], 4.0 * 0.5, "{what}");
-                assert_eq!(m.camera_masks[0], 5, "{what}");
-                assert!(m.residuals[1] < 0.0 && m.positions[1][0].is_nan(), "{what}: gap");
-                assert_eq!(m.residuals[2], 255.0 * 0.5, "{what}: large residual stays valid");
-                assert!(m.residuals[3] == 0.0 && m.positions[3] == [0.0; 3], "{what}: origin kept valid");
+                assert_eq!(m.residual(0), 4.0 * 0.5, "{what}");
+                assert_eq!(m.camera_mask(0), 5, "{what}");
+                assert!(m.residual(1) < 0.0 && m.position(1)[0].is_nan(), "{what}: gap");
+                assert_eq!(m.residual(2), 255.0 * 0.5, "{what}: large residual stays valid");
+                assert!(m.residual(3) == 0.0 && m.position(3) == [0.0; 3], "{what}: origin kept valid");
                 assert!(t.warnings.iter().any(|w| w.contains("(0, 0, 0)")), "{what}: {:?}", t.warnings);
+            }
+        }
+    }
+
+    /// Integer storage is held as the file's words (8 bytes a sample, not 17), and reads exactly as the same
+    /// samples in float storage do: positions, residuals, camera masks, bit for bit, with the unit stated
+    /// or guessed and with `--ignore-residual`; decoding it for a stage that changes samples changes nothing.
+    #[test]
+    fn int_storage_is_held_compact_and_reads_as_float_storage() {
+        for proc in [Processor::Intel, Processor::Dec, Processor::Mips] {
+            const MM: &[&str] = &["mm"];
+            for units in [Some(MM), None] {
+                for ignore_residual in [false, true] {
+                    let read_as = |float: bool| {
+                        let scale = if float { -0.25 } else { 0.25 };
+                        let mut spec = Spec::new(proc, scale, 2, 2);
+                        spec.params = vec![
+                            Param("POINT", "USED", V::Scalar16(2)),
+                            Param("POINT", "SCALE", V::ScalarF(scale)),
+                            Param("POINT", "RATE", V::ScalarF(100.0)),
+                            Param("POINT", "FRAMES", V::Scalar16(2)),
+                            Param("POINT", "LABELS", V::S(&["A", "B"])),
+                        ];
+                        if let Some(u) = units {
+                            spec.params.push(Param("POINT", "UNITS", V::S(u)));
+                        }
+                        // A valid with a camera mask; B flagged but holding coordinates; A at the origin;
+                        // B with the largest residual byte and negative coordinates.
+                        let samples: [([i16; 3], i16); 4] = [
+                            ([400, -800, 1201], 0x0504),
+                            ([3, 5, -7], -1),
+                            ([0, 0, 0], 0),
+                            ([-9, -32768, 32767], 0x7fff),
+                        ];
+                        let mut data = Vec::new();
+                        for (xyz, word) in samples {
+                            if float {
+                                let v = xyz.map(|c| c as f32 * 0.25);
+                                data.extend(point_float(proc, v, if word < 0 { -1.0 } else { word as f32 }));
+                            } else {
+                                data.extend(point_int(proc, xyz, word));
+                            }
+                        }
+                        let bytes = build(&spec, param_records(proc, &spec.params), &data);
+                        read_with(Path::new("t.c3d"), &bytes, &Options { ignore_residual })
+                            .unwrap_or_else(|e| panic!("{e}"))
+                    };
+                    let (int, float) = (read_as(false), read_as(true));
+                    let what = format!("{proc:?} units {units:?} ignore_residual {ignore_residual}");
+                    let (mi, mf) = (int.markers.as_ref().unwrap(), float.markers.as_ref().unwrap());
+                    assert!(mi.samples.is_compact() && !mf.samples.is_compact(), "{what}");
+                    let bits = |m: &Markers| {
+                        (0..m.sample_count())
+                            .map(|i| {
+                                (m.position(i).map(f32::to_bits), m.residual(i).to_bits(), m.camera_mask(i))
+                            })
+                            .collect::<Vec<_>>()
+                    };
+                    assert_eq!(bits(mi), bits(mf), "{what}");
+                    assert_eq!(mi.camera_mask(0), 5, "{what}");
+                    assert_eq!(mi.position(1)[0].is_nan(), !ignore_residual, "{what}: the flagged sample");
+                    assert_eq!(int.warnings, float.warnings, "{what}");
+                    assert_eq!(int.source.unit, float.source.unit, "{what}");
+                    let mut decoded = mi.clone();
+                    let f = decoded.float_mut().clone();
+                    assert!(!decoded.samples.is_compact(), "{what}");
+                    assert_eq!(bits(&decoded), bits(mi), "{what}: decoded once");
+                    assert_eq!(f.positions.len(), 4, "{what}");
+                }
             }
         }
     }
@@ -1766,7 +1880,7 @@ mod tests {
         assert_eq!(m.labels[299], "P299");
         assert_eq!(m.descriptions[0], "first");
         assert_eq!(m.descriptions[299], "");
-        assert!((m.positions[299][0] - 0.299).abs() < 1e-6);
+        assert!((m.position(299)[0] - 0.299).abs() < 1e-6);
         assert!(t.warnings.iter().any(|w| w.contains("UNITS is absent")));
     }
 
@@ -1790,7 +1904,7 @@ mod tests {
         assert_eq!(t.frames, 70_000);
         assert_eq!(t.first_frame, 1);
         let m = t.markers.unwrap();
-        assert_eq!(m.positions[69_999][0], (69_999 % 30000) as f32);
+        assert_eq!(m.position(69_999)[0], (69_999 % 30000) as f32);
     }
 
     #[test]
@@ -1911,7 +2025,7 @@ mod tests {
         // Y up in cm: unchanged axes, × 0.01.
         assert_eq!(t.source.up_axis, UpAxis::Y);
         let m = t.markers.unwrap();
-        assert!((m.positions[1][0] - 0.01).abs() < 1e-7 && (m.positions[1][1] - 0.02).abs() < 1e-7);
+        assert!((m.position(1)[0] - 0.01).abs() < 1e-7 && (m.position(1)[1] - 0.02).abs() < 1e-7);
     }
 
     #[test]

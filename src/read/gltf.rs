@@ -922,24 +922,27 @@ impl<'a> Doc<'a> {
             source.up_axis = s.up_axis;
             source.software = s.software.or(source.software);
         }
+        let camera_masks = vec![0; positions.len()];
         Ok(Take {
             frame_rate: rate,
             frames,
             first_frame,
             skeleton: (!joints.is_empty()).then_some(Skeleton { joints, translations, rotations }),
-            markers: (!marker_nodes.is_empty()).then(|| Markers {
-                labels: marker_nodes.iter().map(|&n| self.node_name(n)).collect(),
-                descriptions: marker_nodes
-                    .iter()
-                    .map(|&n| {
-                        let e = mocapseg_extras(&root.nodes[n].extras);
-                        e.and_then(|v| v.get("description").and_then(|d| d.as_str()).map(String::from))
-                            .unwrap_or_default()
-                    })
-                    .collect(),
-                camera_masks: vec![0; positions.len()],
-                positions,
-                residuals,
+            markers: (!marker_nodes.is_empty()).then(|| {
+                Markers::new(
+                    marker_nodes.iter().map(|&n| self.node_name(n)).collect(),
+                    marker_nodes
+                        .iter()
+                        .map(|&n| {
+                            let e = mocapseg_extras(&root.nodes[n].extras);
+                            e.and_then(|v| v.get("description").and_then(|d| d.as_str()).map(String::from))
+                                .unwrap_or_default()
+                        })
+                        .collect(),
+                    positions,
+                    residuals,
+                    camera_masks,
+                )
             }),
             events: Vec::new(),
             analog: None,

@@ -366,13 +366,13 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Take> {
         frames,
         first_frame,
         skeleton: None,
-        markers: Some(Markers {
-            descriptions: vec![String::new(); count],
+        markers: Some(Markers::new(
             labels,
+            vec![String::new(); count],
             positions,
             residuals,
-            camera_masks: vec![0; frames * count],
-        }),
+            vec![0; frames * count],
+        )),
         events: Vec::new(),
         analog: None,
         source: Source {
@@ -412,9 +412,9 @@ mod tests {
         let m = t.markers.as_ref().unwrap();
         assert_eq!(t.frames, 3);
         assert_eq!(m.labels, ["A", "B"]);
-        assert_eq!(m.positions[0], [0.001, 0.002, 0.003]);
+        assert_eq!(m.position(0), [0.001, 0.002, 0.003]);
         assert!(!m.valid(0, 1) && !m.valid(1, 0) && m.valid(1, 1) && !m.valid(2, 1));
-        assert!(m.positions[1][0].is_nan());
+        assert!(m.position(1)[0].is_nan());
         assert_eq!(t.first_frame, 1);
         assert!(t.warnings.iter().any(|w| w.contains("NumFrames is 2")), "{:?}", t.warnings);
     }
@@ -425,7 +425,7 @@ mod tests {
         let t = read_str(s).unwrap();
         let m = t.markers.as_ref().unwrap();
         assert_eq!(m.labels, ["A", "B"]);
-        assert_eq!(m.positions[1], [4.0, 5.0, 6.0]);
+        assert_eq!(m.position(1), [4.0, 5.0, 6.0]);
         assert_eq!(t.frame_rate, 60.0);
     }
 

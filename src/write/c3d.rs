@@ -48,26 +48,27 @@ fn point_data(take: &Take) -> Result<PointData<'_>> {
     use std::borrow::Cow;
     if let Some(m) = &take.markers {
         let n = take.frames * m.count();
-        if m.positions.len() != n || m.residuals.len() != n || m.camera_masks.len() != n {
+        let (positions, residuals, masks) = m.lengths();
+        if positions != n || residuals != n || masks != n {
             return Err(Error::Invalid(format!(
-                "{}: markers hold {} positions, {} residuals and {} camera masks for {} frames × {} markers",
+                "{}: markers hold {positions} positions, {residuals} residuals and {masks} camera masks for {} \
+                 frames × {} markers",
                 take.source.file_name,
-                m.positions.len(),
-                m.residuals.len(),
-                m.camera_masks.len(),
                 take.frames,
                 m.count()
             )));
         }
         let mut descriptions = m.descriptions.clone();
         descriptions.resize(m.count(), String::new());
-        return Ok(PointData {
-            labels: m.labels.clone(),
-            descriptions,
-            positions: Cow::Borrowed(&m.positions),
-            residuals: Cow::Borrowed(&m.residuals),
-            masks: Cow::Borrowed(&m.camera_masks),
-        });
+        let (positions, residuals, masks) = match m.float() {
+            Cow::Borrowed(f) => (
+                Cow::Borrowed(&f.positions[..]),
+                Cow::Borrowed(&f.residuals[..]),
+                Cow::Borrowed(&f.camera_masks[..]),
+            ),
+            Cow::Owned(f) => (Cow::Owned(f.positions), Cow::Owned(f.residuals), Cow::Owned(f.camera_masks)),
+        };
+        return Ok(PointData { labels: m.labels.clone(), descriptions, positions, residuals, masks });
     }
     // A C3D source's skeleton is its ROTATION data, which the parameters carry: no points are made of it.
     let Some(s) = take.skeleton.as_ref().filter(|_| take.source.format != Format::C3d) else {
@@ -662,13 +663,13 @@ mod tests {
             frames,
             first_frame: 1,
             skeleton: None,
-            markers: Some(Markers {
-                descriptions: vec![String::new(); n_markers],
+            markers: Some(Markers::new(
                 labels,
+                vec![String::new(); n_markers],
                 positions,
                 residuals,
-                camera_masks: vec![3; n],
-            }),
+                vec![3; n],
+            )),
             events: vec![
                 Event {
                     label: "Foot Strike".into(),
@@ -700,14 +701,13 @@ mod tests {
         assert!(crate::read::c3d::find(&b.parameters, "POINT", "LABELS2").is_some());
         let (ma, mb) = (t.markers.as_ref().unwrap(), b.markers.as_ref().unwrap());
         assert_eq!(mb.labels, ma.labels);
-        assert!(mb.positions[0][0].is_nan() && mb.residuals[0] < 0.0);
-        assert_eq!(mb.camera_masks[1], 3);
-        assert!((mb.residuals[1] - 1.0).abs() < 0.051, "residual on a 0.1 step: {}", mb.residuals[1]);
-        for i in 1..ma.positions.len() {
+        assert!(mb.position(0)[0].is_nan() && mb.residual(0) < 0.0);
+        assert_eq!(mb.camera_mask(1), 3);
+        assert!((mb.residual(1) - 1.0).abs() < 0.051, "residual on a 0.1 step: {}", mb.residual(1));
+        for i in 1..ma.sample_count() {
             for c in 0..3 {
                 assert!(
-                    (ma.positions[i][c] - mb.positions[i][c]).abs()
-                        <= 1e-7 * ma.positions[i][c].abs().max(1.0)
+                    (ma.position(i)[c] - mb.position(i)[c]).abs() <= 1e-7 * ma.position(i)[c].abs().max(1.0)
                 );
             }
         }
@@ -728,7 +728,7 @@ mod tests {
         // Int storage at 0.1 mm: within half a step.
         for i in 1..70_000 {
             for c in 0..3 {
-                assert!((ma.positions[i][c] - mb.positions[i][c]).abs() <= 0.5e-4 + 1e-9, "sample {i}");
+                assert!((ma.position(i)[c] - mb.position(i)[c]).abs() <= 0.5e-4 + 1e-9, "sample {i}");
             }
         }
         assert!(b.warnings.is_empty(), "{:?}", b.warnings);
@@ -737,10 +737,10 @@ mod tests {
     #[test]
     fn int_positions_that_overflow_fall_back_to_float() {
         let mut t = take(1, 2, "int", 0.01);
-        t.markers.as_mut().unwrap().positions[1] = [400.0, 0.0, 0.0]; // 400 m at 0.01 mm does not fit
+        t.markers.as_mut().unwrap().float_mut().positions[1] = [400.0, 0.0, 0.0]; // 400 m at 0.01 mm does not fit
         let b = read(Path::new("t.c3d"), &to_bytes(&t).unwrap()).unwrap();
         assert_eq!(b.source.storage.as_deref(), Some("float"));
-        assert!((b.markers.unwrap().positions[1][0] - 400.0).abs() < 1e-3);
+        assert!((b.markers.unwrap().position(1)[0] - 400.0).abs() < 1e-3);
     }
 
     #[test]
@@ -809,7 +809,7 @@ mod tests {
         assert_eq!(b.source.unit, "cm");
         assert_eq!(b.source.up_axis, UpAxis::Y);
         // Frame 1: hips at (1, 1, 0), spine 0.5 above, head 0.25 above that.
-        let p = &m.positions[3..6];
+        let p = [m.position(3), m.position(4), m.position(5)];
         assert!(
             (p[0][0] - 1.0).abs() < 1e-6 && (p[1][1] - 1.5).abs() < 1e-6 && (p[2][1] - 1.75).abs() < 1e-6
         );

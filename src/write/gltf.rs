@@ -1019,7 +1019,7 @@ impl GltfDocument {
         let count = markers.count();
         let valid = |f: usize, m: usize| {
             let i = markers.index(f, m);
-            markers.residuals[i] >= 0.0 && markers.positions[i].iter().all(|c| c.is_finite())
+            markers.residual(i) >= 0.0 && markers.position(i).iter().all(|c| c.is_finite())
         };
 
         let mut mesh = MeshData::default();
@@ -1062,11 +1062,11 @@ impl GltfDocument {
                 continue;
             }
             held.clear();
-            let first = (0..frames).find(|&f| valid(f, m)).map(|f| markers.positions[markers.index(f, m)]);
+            let first = (0..frames).find(|&f| valid(f, m)).map(|f| markers.position(markers.index(f, m)));
             let mut last = first.unwrap_or([0.0; 3]);
             for f in 0..frames {
                 if valid(f, m) {
-                    last = markers.positions[markers.index(f, m)];
+                    last = markers.position(markers.index(f, m));
                 }
                 held.push(last);
             }
@@ -1490,13 +1490,12 @@ fn check_skeleton(take: &Take, s: &Skeleton) -> Result<()> {
 
 fn check_markers(take: &Take, m: &Markers) -> Result<()> {
     let samples = take.frames.checked_mul(m.count());
-    if samples != Some(m.positions.len()) || samples != Some(m.residuals.len()) {
+    let (positions, residuals, _) = m.lengths();
+    if samples != Some(positions) || samples != Some(residuals) {
         return Err(invalid(
             take,
             format!(
-                "markers have {} positions and {} residuals, expected {} frames × {} markers",
-                m.positions.len(),
-                m.residuals.len(),
+                "markers have {positions} positions and {residuals} residuals, expected {} frames × {} markers",
                 take.frames,
                 m.count()
             ),
@@ -1801,13 +1800,13 @@ mod tests {
                 residuals.push(samples[f].1);
             }
         }
-        let markers = Markers {
-            labels: vec!["A22:LASI".into(), "never".into(), "nan".into()],
-            descriptions: Vec::new(),
+        let markers = Markers::new(
+            vec!["A22:LASI".into(), "never".into(), "nan".into()],
+            Vec::new(),
             positions,
             residuals,
-            camera_masks: vec![0; 12],
-        };
+            vec![0; 12],
+        );
         let j = json_of(&take(frames, None, Some(markers)));
         let nodes = j["nodes"].as_array().unwrap();
         let by_name = |n: &str| nodes.iter().find(|x| x["name"] == n).unwrap();

@@ -149,7 +149,7 @@ fn gaps(take: &Take) -> Value {
         let mut count = 0usize;
         let mut open: Option<usize> = None;
         for f in 0..take.frames {
-            let gap = !m.valid(f, k) || m.positions[m.index(f, k)].iter().any(|v| !v.is_finite());
+            let gap = !m.valid(f, k) || m.position(m.index(f, k)).iter().any(|v| !v.is_finite());
             if gap {
                 count += 1;
                 open.get_or_insert(f);
@@ -203,7 +203,7 @@ fn poses(take: &Take, annotation: &Annotation) -> Value {
         let mut pts = Vec::with_capacity(sampled.len() * m.count());
         for &f in &sampled {
             for k in 0..m.count() {
-                let p = m.positions[m.index(f, k)];
+                let p = m.position(m.index(f, k));
                 pts.push(if m.valid(f, k) { p } else { [f32::NAN; 3] });
             }
         }

@@ -35,18 +35,16 @@ pub fn write(take: &Take, path: &Path) -> Result<()> {
 fn points(take: &Take) -> Result<(Vec<String>, Vec<[f32; 3]>)> {
     if let Some(m) = &take.markers {
         let n = m.count();
-        if m.positions.len() != take.frames * n || m.residuals.len() != take.frames * n {
+        let (positions, residuals, _) = m.lengths();
+        if positions != take.frames * n || residuals != take.frames * n {
             return Err(Error::Invalid(format!(
-                "{}: markers hold {} positions and {} residuals, {} frames x {n} markers needs {}",
+                "{}: markers hold {positions} positions and {residuals} residuals, {} frames x {n} markers needs {}",
                 take.source.file_name,
-                m.positions.len(),
-                m.residuals.len(),
                 take.frames,
                 take.frames * n
             )));
         }
-        let gaps =
-            m.positions.iter().zip(&m.residuals).map(|(p, r)| if *r < 0.0 { [f32::NAN; 3] } else { *p });
+        let gaps = m.positions().zip(m.residuals()).map(|(p, r)| if r < 0.0 { [f32::NAN; 3] } else { p });
         return Ok((m.labels.clone(), gaps.collect()));
     }
     let Some(s) = &take.skeleton else {
@@ -152,9 +150,9 @@ mod tests {
         let back = crate::read::trc::read(Path::new("u.trc"), out.as_bytes()).unwrap();
         assert_eq!(back.markers.as_ref().unwrap().labels, ["A", "B c"]);
         let (a, b) = (t.markers.as_ref().unwrap(), back.markers.as_ref().unwrap());
-        assert_eq!(a.residuals, b.residuals);
-        for (p, q) in a.positions.iter().zip(&b.positions) {
-            assert!(p.iter().zip(q).all(|(x, y)| x == y || (x.is_nan() && y.is_nan())), "{p:?} {q:?}");
+        assert!(a.residuals().eq(b.residuals()));
+        for (p, q) in a.positions().zip(b.positions()) {
+            assert!(p.iter().zip(&q).all(|(x, y)| x == y || (x.is_nan() && y.is_nan())), "{p:?} {q:?}");
         }
         assert_eq!((back.first_frame, back.frame_rate, back.frames), (5, 120.0, 2));
         // Few digits: no more than the f32 metres carry, and an empty cell at the gap.

@@ -347,11 +347,11 @@ fn finite3(v: &Vector3<f64>) -> bool {
 
 fn check_markers(take: &Take, m: &Markers) -> std::result::Result<(), String> {
     let samples = take.frames.checked_mul(m.count()).ok_or("frames × markers overflows")?;
-    if m.positions.len() != samples || m.residuals.len() != samples {
+    let (positions, residuals, _) = m.lengths();
+    if positions != samples || residuals != samples {
         return Err(format!(
-            "markers have {} positions and {} residuals, expected {} frames × {} markers = {samples}",
-            m.positions.len(),
-            m.residuals.len(),
+            "markers have {positions} positions and {residuals} residuals, expected {} frames × {} markers = \
+             {samples}",
             take.frames,
             m.count()
         ));
@@ -363,8 +363,7 @@ fn check_markers(take: &Take, m: &Markers) -> std::result::Result<(), String> {
 fn estimate_size(take: &Take, skeleton: Option<&SkelLayout>) -> usize {
     let joints = skeleton.map_or(0, SkelLayout::len);
     // Gaps write nothing, so count the samples that will be written (files with many all-gap markers).
-    let marker_samples =
-        take.markers.as_ref().map_or(0, |m| m.residuals.iter().filter(|r| **r >= 0.0).count());
+    let marker_samples = take.markers.as_ref().map_or(0, |m| m.residuals().filter(|r| *r >= 0.0).count());
     let frames = take.frames;
     let skeleton_bytes = frames.saturating_mul(joints).saturating_mul(96);
     let marker_bytes = marker_samples.saturating_mul(48).saturating_add(frames.saturating_mul(96));
@@ -775,8 +774,8 @@ impl Usda {
         self.open_prim(1, "Points", "Markers", &[], extras, None)?;
         let valid = |f: usize, k: usize| -> Option<[f32; 3]> {
             let i = f * count + k;
-            let p = *m.positions.get(i)?;
-            let ok = *m.residuals.get(i)? >= 0.0 && p.iter().all(|c| c.is_finite());
+            let p = m.get_position(i)?;
+            let ok = m.get_residual(i)? >= 0.0 && p.iter().all(|c| c.is_finite());
             ok.then_some(p)
         };
         let half = width * 0.5;
@@ -1170,13 +1169,13 @@ mod tests {
         let mut t = take(vec![], 3);
         t.skeleton = None;
         let nan = [f32::NAN; 3];
-        t.markers = Some(Markers {
-            labels: vec!["A".into(), "B".into()],
-            descriptions: vec![String::new(), String::new()],
-            positions: vec![[0.0, 1.0, 2.0], nan, [1.0, 1.0, 1.0], [2.0, 0.0, 0.0], nan, nan],
-            residuals: vec![0.0, -1.0, 0.5, 0.0, -1.0, -1.0],
-            camera_masks: vec![0; 6],
-        });
+        t.markers = Some(Markers::new(
+            vec!["A".into(), "B".into()],
+            vec![String::new(), String::new()],
+            vec![[0.0, 1.0, 2.0], nan, [1.0, 1.0, 1.0], [2.0, 0.0, 0.0], nan, nan],
+            vec![0.0, -1.0, 0.5, 0.0, -1.0, -1.0],
+            vec![0; 6],
+        ));
         let opts = UsdOptions { root_name: Some("T".into()), marker_width: 0.0, ..Default::default() };
         let text = to_string(&t, &opts).unwrap();
         assert!(text.contains("def Xform \"T\""));

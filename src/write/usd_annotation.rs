@@ -412,13 +412,13 @@ mod tests {
             frames,
             first_frame: 1,
             skeleton: None,
-            markers: Some(Markers {
-                labels: labels.iter().map(|s| s.to_string()).collect(),
-                descriptions: vec![String::new(); n],
-                positions: vec![[0.0; 3]; frames * n],
-                residuals: vec![0.0; frames * n],
-                camera_masks: vec![0; frames * n],
-            }),
+            markers: Some(Markers::new(
+                labels.iter().map(|s| s.to_string()).collect(),
+                vec![String::new(); n],
+                vec![[0.0; 3]; frames * n],
+                vec![0.0; frames * n],
+                vec![0; frames * n],
+            )),
             events: vec![],
             analog: None,
             source: Source {

@@ -120,10 +120,10 @@ pub fn take_fits(take: &Take, holds: Holds, what: &str) {
     }
     if let Some(m) = &take.markers {
         let n = take.frames * m.count();
-        assert_eq!((m.positions.len(), m.residuals.len(), m.camera_masks.len()), (n, n, n), "{what}");
+        assert_eq!(m.lengths(), (n, n, n), "{what}");
         assert_eq!(m.labels.len(), m.count(), "{what}");
-        for (p, r) in m.positions.iter().zip(&m.residuals) {
-            assert_eq!(*r >= 0.0, p.iter().all(|v| v.is_finite()), "{what}: gap and position disagree");
+        for (p, r) in m.positions().zip(m.residuals()) {
+            assert_eq!(r >= 0.0, p.iter().all(|v| v.is_finite()), "{what}: gap and position disagree");
         }
     }
 }

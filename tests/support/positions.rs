@@ -34,8 +34,8 @@ pub fn expected_json(take: &Take, end_sites: bool) -> Value {
             .map(|f| {
                 let row = (0..m.count()).map(|k| {
                     let i = m.index(f, k);
-                    let p = m.positions[i];
-                    if m.residuals[i] >= 0.0 && p.iter().all(|c| c.is_finite()) {
+                    let p = m.position(i);
+                    if m.residual(i) >= 0.0 && p.iter().all(|c| c.is_finite()) {
                         json!([p[0] as f64, p[1] as f64, p[2] as f64])
                     } else {
                         Value::Null
@@ -80,8 +80,8 @@ pub fn expected_arrays(take: &Take, end_sites: bool) -> [Option<(Vec<usize>, Vec
     let markers = take.markers.as_ref().map(|m| {
         let data = (0..take.frames * m.count())
             .flat_map(|i| {
-                let p = m.positions[i];
-                if m.residuals[i] >= 0.0 && p.iter().all(|c| c.is_finite()) { p } else { [f32::NAN; 3] }
+                let p = m.position(i);
+                if m.residual(i) >= 0.0 && p.iter().all(|c| c.is_finite()) { p } else { [f32::NAN; 3] }
             })
             .collect();
         (vec![take.frames, m.count(), 3], data)

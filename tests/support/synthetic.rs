@@ -96,11 +96,5 @@ pub fn markers(
             residuals.push(r);
         }
     }
-    Markers {
-        labels,
-        descriptions: vec![String::new(); count],
-        positions,
-        residuals,
-        camera_masks: vec![0; frames * count],
-    }
+    Markers::new(labels, vec![String::new(); count], positions, residuals, vec![0; frames * count])
 }
