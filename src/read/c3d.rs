@@ -1187,13 +1187,16 @@ impl Samples {
     }
 
     /// An integer sample kept as its words; `finish`'s counts (and `--ignore-residual`'s revival, which makes
-    /// the word 0: residual 0, no camera) done here, as they do not depend on the unit.
+    /// the word 0: residual 0, no camera) done here, as they do not depend on the unit. A coordinate that
+    /// the scale takes past f32 (or a NaN scale) makes the sample a gap, as in [`Samples::push_point`].
     #[inline(always)]
     fn push_word(&mut self, mut w: [i16; 4], scale: f64) {
         let xyz = [(w[0] as f64 * scale) as f32, (w[1] as f64 * scale) as f32, (w[2] as f64 * scale) as f32];
         let c = &mut self.counts;
         let zero = xyz.iter().all(|v| *v == 0.0);
-        if w[3] < 0 && !zero {
+        if !xyz.iter().all(|v| v.is_finite()) {
+            w[3] = -1;
+        } else if w[3] < 0 && !zero {
             c.flagged_with_coordinates += 1;
             if self.ignore_residual {
                 w[3] = 0;
@@ -1793,70 +1796,81 @@ mod tests {
 
     /// Integer storage is held as the file's words (8 bytes a sample, not 17), and reads exactly as the same
     /// samples in float storage do: positions, residuals, camera masks, bit for bit, with the unit stated
-    /// or guessed and with `--ignore-residual`; decoding it for a stage that changes samples changes nothing.
+    /// or guessed, with `--ignore-residual`, and with a scale that takes coordinates past f32 (a gap, as
+    /// the float file's infinite coordinates are); decoding it for a stage that changes samples changes
+    /// nothing.
     #[test]
     fn int_storage_is_held_compact_and_reads_as_float_storage() {
-        for proc in [Processor::Intel, Processor::Dec, Processor::Mips] {
-            const MM: &[&str] = &["mm"];
-            for units in [Some(MM), None] {
-                for ignore_residual in [false, true] {
-                    let read_as = |float: bool| {
-                        let scale = if float { -0.25 } else { 0.25 };
-                        let mut spec = Spec::new(proc, scale, 2, 2);
-                        spec.params = vec![
-                            Param("POINT", "USED", V::Scalar16(2)),
-                            Param("POINT", "SCALE", V::ScalarF(scale)),
-                            Param("POINT", "RATE", V::ScalarF(100.0)),
-                            Param("POINT", "FRAMES", V::Scalar16(2)),
-                            Param("POINT", "LABELS", V::S(&["A", "B"])),
-                        ];
-                        if let Some(u) = units {
-                            spec.params.push(Param("POINT", "UNITS", V::S(u)));
-                        }
-                        // A valid with a camera mask; B flagged but holding coordinates; A at the origin;
-                        // B with the largest residual byte and negative coordinates.
-                        let samples: [([i16; 3], i16); 4] = [
-                            ([400, -800, 1201], 0x0504),
-                            ([3, 5, -7], -1),
-                            ([0, 0, 0], 0),
-                            ([-9, -32768, 32767], 0x7fff),
-                        ];
-                        let mut data = Vec::new();
-                        for (xyz, word) in samples {
-                            if float {
-                                let v = xyz.map(|c| c as f32 * 0.25);
-                                data.extend(point_float(proc, v, if word < 0 { -1.0 } else { word as f32 }));
-                            } else {
-                                data.extend(point_int(proc, xyz, word));
-                            }
-                        }
-                        let bytes = build(&spec, param_records(proc, &spec.params), &data);
-                        read_with(Path::new("t.c3d"), &bytes, &Options { ignore_residual })
-                            .unwrap_or_else(|e| panic!("{e}"))
-                    };
-                    let (int, float) = (read_as(false), read_as(true));
-                    let what = format!("{proc:?} units {units:?} ignore_residual {ignore_residual}");
-                    let (mi, mf) = (int.markers.as_ref().unwrap(), float.markers.as_ref().unwrap());
-                    assert!(mi.samples.is_compact() && !mf.samples.is_compact(), "{what}");
-                    let bits = |m: &Markers| {
-                        (0..m.sample_count())
-                            .map(|i| {
-                                (m.position(i).map(f32::to_bits), m.residual(i).to_bits(), m.camera_mask(i))
-                            })
-                            .collect::<Vec<_>>()
-                    };
-                    assert_eq!(bits(mi), bits(mf), "{what}");
-                    assert_eq!(mi.camera_mask(0), 5, "{what}");
-                    assert_eq!(mi.position(1)[0].is_nan(), !ignore_residual, "{what}: the flagged sample");
-                    assert_eq!(int.warnings, float.warnings, "{what}");
-                    assert_eq!(int.source.unit, float.source.unit, "{what}");
-                    let mut decoded = mi.clone();
-                    let f = decoded.float_mut().clone();
-                    assert!(!decoded.samples.is_compact(), "{what}");
-                    assert_eq!(bits(&decoded), bits(mi), "{what}: decoded once");
-                    assert_eq!(f.positions.len(), 4, "{what}");
+        for (proc, units, ignore_residual, s) in [Processor::Intel, Processor::Dec, Processor::Mips]
+            .into_iter()
+            .flat_map(|p| [Some(&["mm"][..]), None].map(move |u| (p, u)))
+            .flat_map(|(p, u)| [false, true].map(move |i| (p, u, i)))
+            .flat_map(|(p, u, i)| [0.25f32, 1e36].map(move |s| (p, u, i, s)))
+            // DEC floats have no infinity to write the float file's coordinates with
+            .filter(|&(p, _, _, s)| p != Processor::Dec || s < 1.0)
+        {
+            let read_as = |float: bool| {
+                let scale = if float { -s } else { s };
+                let mut spec = Spec::new(proc, scale, 2, 2);
+                spec.params = vec![
+                    Param("POINT", "USED", V::Scalar16(2)),
+                    Param("POINT", "SCALE", V::ScalarF(scale)),
+                    Param("POINT", "RATE", V::ScalarF(100.0)),
+                    Param("POINT", "FRAMES", V::Scalar16(2)),
+                    Param("POINT", "LABELS", V::S(&["A", "B"])),
+                ];
+                if let Some(u) = units {
+                    spec.params.push(Param("POINT", "UNITS", V::S(u)));
                 }
-            }
+                // A valid with a camera mask; B flagged but holding coordinates; A at the origin;
+                // B with the largest residual byte and negative coordinates.
+                let samples: [([i16; 3], i16); 4] = [
+                    ([400, -800, 1201], 0x0504),
+                    ([3, 5, -7], -1),
+                    ([0, 0, 0], 0),
+                    ([-9, -32768, 32767], 0x7fff),
+                ];
+                let mut data = Vec::new();
+                for (xyz, word) in samples {
+                    if float {
+                        let v = xyz.map(|c| (c as f64 * s as f64) as f32);
+                        data.extend(point_float(proc, v, if word < 0 { -1.0 } else { word as f32 }));
+                    } else {
+                        data.extend(point_int(proc, xyz, word));
+                    }
+                }
+                let bytes = build(&spec, param_records(proc, &spec.params), &data);
+                read_with(Path::new("t.c3d"), &bytes, &Options { ignore_residual })
+                    .unwrap_or_else(|e| panic!("{e}"))
+            };
+            let (int, float) = (read_as(false), read_as(true));
+            let what = format!("{proc:?} units {units:?} ignore_residual {ignore_residual} scale {s}");
+            let (mi, mf) = (int.markers.as_ref().unwrap(), float.markers.as_ref().unwrap());
+            assert!(mi.samples.is_compact() && !mf.samples.is_compact(), "{what}");
+            let bits = |m: &Markers| {
+                (0..m.sample_count())
+                    .map(|i| (m.position(i).map(f32::to_bits), m.residual(i).to_bits(), m.camera_mask(i)))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(mi), bits(mf), "{what}");
+            assert_eq!(mi.camera_mask(0), if s < 1.0 { 5 } else { 0 }, "{what}");
+            let gaps = (0..4).filter(|&i| mi.residual(i) < 0.0).count();
+            let expected = match (s < 1.0, ignore_residual) {
+                (true, false) => 1,
+                (true, true) => 0,
+                // the first and the last past f32; the flagged one (3e36) within it
+                (false, false) => 3,
+                (false, true) => 2,
+            };
+            assert_eq!(gaps, expected, "{what}: gaps");
+            assert_eq!(mi.position(1)[0].is_nan(), !ignore_residual, "{what}: the flagged sample");
+            assert_eq!(int.warnings, float.warnings, "{what}");
+            assert_eq!(int.source.unit, float.source.unit, "{what}");
+            let mut decoded = mi.clone();
+            let f = decoded.float_mut().clone();
+            assert!(!decoded.samples.is_compact(), "{what}");
+            assert_eq!(bits(&decoded), bits(mi), "{what}: decoded once");
+            assert_eq!(f.positions.len(), 4, "{what}");
         }
     }
 
