@@ -330,3 +330,19 @@ fn fuzz_findings_read_quickly_or_are_refused() {
         eprintln!("{}: {:.2} s", p.display(), start.elapsed().as_secs_f64());
     }
 }
+
+/// Found while the Take came to keep integer samples as the file's words (session 9, by reading the fuzz
+/// corpus's C3D inputs with the builds before and after, not by the fuzzer): this int file's `POINT:SCALE`
+/// (about 1e36) takes every coordinate past f32. Each sample is then a gap, as in float storage, and not
+/// an infinite point with a valid residual; the take says that no sample is valid.
+#[test]
+fn an_int_coordinate_scaled_past_f32_is_a_gap() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/c3d/int-scale-past-f32.c3d");
+    let take = c3d::read(&path, &std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(take.source.storage.as_deref(), Some("int"));
+    malformed::take_fits(&take, malformed::Holds::Markers, "int-scale-past-f32.c3d");
+    let m = take.markers.as_ref().unwrap();
+    assert_eq!(m.sample_count(), 37);
+    assert!(m.residuals().all(|r| r < 0.0) && m.positions().all(|p| p.iter().all(|v| v.is_nan())));
+    assert!(take.warnings.iter().any(|w| w.contains("all 37 samples are invalid")), "{:?}", take.warnings);
+}
