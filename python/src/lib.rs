@@ -166,7 +166,7 @@ impl Take {
     fn positions(&self, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
         let Some(m) = &self.take.markers else { return Ok(None) };
         cached(py, &self.positions, || {
-            f32_array(py, &[self.take.frames, m.count(), 3], m.positions.iter().flatten().copied())
+            f32_array(py, &[self.take.frames, m.count(), 3], m.positions().flatten())
         })
         .map(Some)
     }
@@ -176,8 +176,8 @@ impl Take {
         let Some(m) = &self.take.markers else { return Ok(None) };
         cached(py, &self.valid, || {
             ndarray(py, "?", 1, &[self.take.frames, m.count()], |b| {
-                for (x, r) in b.iter_mut().zip(&m.residuals) {
-                    *x = u8::from(*r >= 0.0);
+                for (x, r) in b.iter_mut().zip(m.residuals()) {
+                    *x = u8::from(r >= 0.0);
                 }
             })
         })
@@ -187,10 +187,7 @@ impl Take {
     #[getter]
     fn residuals(&self, py: Python<'_>) -> PyResult<Option<Py<PyAny>>> {
         let Some(m) = &self.take.markers else { return Ok(None) };
-        cached(py, &self.residuals, || {
-            f32_array(py, &[self.take.frames, m.count()], m.residuals.iter().copied())
-        })
-        .map(Some)
+        cached(py, &self.residuals, || f32_array(py, &[self.take.frames, m.count()], m.residuals())).map(Some)
     }
     /// Joint names in topological order (a parent before its children); empty without a skeleton.
     #[getter]
