@@ -134,9 +134,34 @@ fn truncations_garbage_and_flips() {
 
 /// The fuzzer's findings (`fuzz/`, target `fbx`; files in `tests/malformed/fbx/`): refused in one line
 /// naming the file, never a panic (a property length near 2⁶⁴ overflowed the record's end).
+/// The slow ones (`fuzz-slow-*`, damaged files that still read) are
+/// `fuzz_findings_that_read_do_so_quickly`'s.
 #[test]
 fn fuzz_findings_are_refused_in_one_line() {
-    for (p, bytes) in malformed::findings("fbx") {
+    for (p, bytes) in malformed::findings("fbx").into_iter().filter(|(p, _)| !slow_finding(p)) {
         assert!(check(&bytes, &p.display().to_string()), "{}: read although malformed", p.display());
+    }
+}
+
+fn slow_finding(p: &Path) -> bool {
+    p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("fuzz-slow-"))
+}
+
+/// Fuzz finding 17 (AddressSanitizer campaign): a mutated ASCII FBX whose bind matrices are far from a
+/// rotation times a scale took nalgebra's rotation iteration 12.7 s in a release build. It reads within a
+/// second now (the iteration is bounded: `read::rotation_of`), into a take whose rotations are finite, and
+/// every writer takes it.
+#[test]
+fn fuzz_findings_that_read_do_so_quickly() {
+    let slow: Vec<_> = malformed::findings("fbx").into_iter().filter(|(p, _)| slow_finding(p)).collect();
+    assert!(!slow.is_empty());
+    for (p, bytes) in slow {
+        let start = std::time::Instant::now();
+        let take = fbx::read(&p, &bytes, None).unwrap_or_else(|e| panic!("{e}"));
+        let skeleton = take.skeleton.as_ref().expect("a skeleton");
+        assert!(skeleton.rotations.iter().all(|q| q.coords.iter().all(|v| v.is_finite())), "{}", p.display());
+        mocapseg::write::gltf::to_glb(&take, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
+        let seconds = start.elapsed().as_secs_f64();
+        assert!(seconds < 1.0, "{}: {seconds:.2} s", p.display());
     }
 }

@@ -242,8 +242,7 @@ fn similarity(m: &ufbx::Matrix) -> Similarity {
     let basis = nalgebra::Matrix3::new(m.m00, m.m01, m.m02, m.m10, m.m11, m.m12, m.m20, m.m21, m.m22);
     let det = basis.determinant();
     let s = det.signum() * det.abs().cbrt();
-    let r =
-        if s.abs() > 1e-12 { UnitQuaternion::from_matrix(&(basis / s)) } else { UnitQuaternion::identity() };
+    let r = if s.abs() > 1e-12 { crate::read::rotation_of(&(basis / s)) } else { UnitQuaternion::identity() };
     Similarity { p: Vector3::new(m.m03, m.m13, m.m23), r, s }
 }
 

@@ -498,7 +498,7 @@ impl<'a> Doc<'a> {
                     basis.set_column(c, &v);
                 }
             }
-            let r = UnitQuaternion::from_matrix(&basis);
+            let r = crate::read::rotation_of(&basis);
             return Trs { t: Vector3::new(m[12], m[13], m[14]), r, s };
         }
         let t = node

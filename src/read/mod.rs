@@ -36,6 +36,23 @@ impl ReadOptions {
     }
 }
 
+/// The most iterations [`rotation_of`] spends; a rotation, or a rotation times a moderate scale, converges
+/// in a handful.
+const ROTATION_ITERATIONS: usize = 100;
+
+/// The rotation nearest a 3×3 basis, by nalgebra's iteration (`Rotation3::from_matrix`, what
+/// `UnitQuaternion::from_matrix` runs) with its iterations bounded: unbounded, it took 12.7 s on a damaged
+/// FBX's badly scaled bind matrix (fuzz finding 17) and never ends on some others (finding 3). The identity
+/// for a basis that is not finite.
+pub(crate) fn rotation_of(basis: &nalgebra::Matrix3<f64>) -> nalgebra::UnitQuaternion<f64> {
+    use nalgebra::{Rotation3, UnitQuaternion};
+    if !basis.iter().all(|v| v.is_finite()) {
+        return UnitQuaternion::identity();
+    }
+    let r = Rotation3::from_matrix_eps(basis, f64::EPSILON, ROTATION_ITERATIONS, Rotation3::identity());
+    UnitQuaternion::from_rotation_matrix(&r)
+}
+
 /// Reads a capture (C3D, BVH, TRC, ASF/AMC, glTF, FBX) into a Take.
 pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
     if sniff_file(path)? == Some(Format::C3d) {
