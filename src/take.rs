@@ -265,6 +265,8 @@ pub struct IntSamples {
 
 impl IntSamples {
     /// `words` as read; `scale` is `|POINT:SCALE|`, `metres_per_unit` the unit's, `up_axis` the source's.
+    /// A sample whose coordinates the scale takes past f32 must already be flagged (its fourth word
+    /// negative), as the C3D reader does: it is a gap, as in float storage.
     pub fn new(words: Vec<[i16; 4]>, scale: f64, metres_per_unit: f64, up_axis: UpAxis) -> IntSamples {
         IntSamples { words, scale, metres_per_unit, up_axis }
     }
