@@ -127,8 +127,22 @@ pub fn to_bytes(take: &Take) -> Result<Vec<u8>> {
     if n_points > u16::MAX as usize {
         return Err(invalid(take, format!("{n_points} points (at most 65535)")));
     }
-    if !(take.frame_rate.is_finite() && take.frame_rate > 0.0) {
-        return Err(invalid(take, format!("frame rate {}", take.frame_rate)));
+    // The header and POINT:RATE hold the rate as an f32: one past it (or too small for it) would be
+    // written as infinity or 0, which no reader takes back.
+    let rate32 = take.frame_rate as f32;
+    if !(take.frame_rate > 0.0 && rate32.is_finite() && rate32 > 0.0) {
+        return Err(invalid(
+            take,
+            format!(
+                "frame rate {} Hz (a C3D holds a positive f32 rate, at most {:e})",
+                if (1e-3..1e9).contains(&take.frame_rate.abs()) {
+                    take.frame_rate.to_string()
+                } else {
+                    format!("{:e}", take.frame_rate)
+                },
+                f32::MAX
+            ),
+        ));
     }
     // Unit and axes of the output.
     let (unit, mpu) = match metres_per_unit(&src.unit) {
@@ -162,7 +176,7 @@ pub fn to_bytes(take: &Take) -> Result<Vec<u8>> {
     let (channels, per_frame) = match &take.analog {
         Some(a) if !a.labels.is_empty() => {
             let s = (a.rate / take.frame_rate).round();
-            if !(s >= 1.0 && s <= u16::MAX as f64) {
+            if !(s >= 1.0 && s <= u16::MAX as f64 && (a.rate as f32).is_finite()) {
                 return Err(invalid(
                     take,
                     format!("analog rate {} for frame rate {}", a.rate, take.frame_rate),
@@ -732,6 +746,23 @@ mod tests {
             }
         }
         assert!(b.warnings.is_empty(), "{:?}", b.warnings);
+    }
+
+    /// Fuzz finding 18 (`convert`): a TRC's `DataRate` of 4e57 Hz, finite in the f64 of the Take, was
+    /// written to the C3D's f32 rate as infinity, and the file did not read back. Such a rate is refused
+    /// now, as one too small for an f32; the largest f32 rate is written and reads back.
+    #[test]
+    fn a_rate_past_f32_is_refused() {
+        for rate in [4.031388888888889e57, 1e-50, f64::INFINITY, -1.0] {
+            let mut t = take(2, 3, "float", -0.1);
+            t.frame_rate = rate;
+            let e = to_bytes(&t).unwrap_err().to_string();
+            assert!(e.contains("a C3D holds a positive f32 rate"), "{rate}: {e}");
+        }
+        let mut t = take(2, 3, "float", -0.1);
+        t.frame_rate = f32::MAX as f64;
+        let b = read(Path::new("t.c3d"), &to_bytes(&t).unwrap()).unwrap();
+        assert_eq!(b.frame_rate, f32::MAX as f64);
     }
 
     #[test]
