@@ -1514,6 +1514,21 @@ mod tests {
 
     struct Param<'a>(&'a str, &'a str, V<'a>);
 
+    /// The POINT group of two markers, A and B, over `frames` frames at 100 Hz, in mm unless `units` is None.
+    fn two_points(scale: f32, frames: i16, units: bool) -> Vec<Param<'static>> {
+        let mut params = vec![
+            Param("POINT", "USED", V::Scalar16(2)),
+            Param("POINT", "SCALE", V::ScalarF(scale)),
+            Param("POINT", "RATE", V::ScalarF(100.0)),
+            Param("POINT", "FRAMES", V::Scalar16(frames)),
+            Param("POINT", "LABELS", V::S(&["A", "B"])),
+        ];
+        if units {
+            params.push(Param("POINT", "UNITS", V::S(&["mm"])));
+        }
+        params
+    }
+
     fn record(p: Processor, gid: i8, name: &str, body: &[u8]) -> Vec<u8> {
         let mut r = vec![name.len() as u8, gid as u8];
         r.extend_from_slice(name.as_bytes());
@@ -1690,14 +1705,7 @@ mod tests {
             for float in [false, true] {
                 let scale = if float { -0.1 } else { 0.1 };
                 let mut spec = Spec::new(p, scale, 2, 3);
-                spec.params = vec![
-                    Param("POINT", "USED", V::Scalar16(2)),
-                    Param("POINT", "SCALE", V::ScalarF(scale)),
-                    Param("POINT", "RATE", V::ScalarF(100.0)),
-                    Param("POINT", "FRAMES", V::Scalar16(3)),
-                    Param("POINT", "LABELS", V::S(&["A", "B"])),
-                    Param("POINT", "UNITS", V::S(&["mm"])),
-                ];
+                spec.params = two_points(scale, 3, true);
                 let mut data = Vec::new();
                 // A gap with coordinates, a valid origin, valid points with residual and mask bytes.
                 for f in 0..3i16 {
@@ -1749,14 +1757,7 @@ mod tests {
             for float in [false, true] {
                 let scale = if float { -0.5 } else { 0.5 };
                 let mut spec = Spec::new(proc, scale, 2, 2);
-                spec.params = vec![
-                    Param("POINT", "USED", V::Scalar16(2)),
-                    Param("POINT", "SCALE", V::ScalarF(scale)),
-                    Param("POINT", "RATE", V::ScalarF(100.0)),
-                    Param("POINT", "FRAMES", V::Scalar16(2)),
-                    Param("POINT", "LABELS", V::S(&["A", "B"])),
-                    Param("POINT", "UNITS", V::S(&["mm"])),
-                ];
+                spec.params = two_points(scale, 2, true);
                 let mut data = Vec::new();
                 // Frame 1: A at (10, 20, 30) mm, residual byte 4, camera mask 0x05; B a gap.
                 // Frame 2: A valid with residual byte 255 (large but valid), B at the origin, residual 0.
@@ -1803,7 +1804,7 @@ mod tests {
     fn int_storage_is_held_compact_and_reads_as_float_storage() {
         for (proc, units, ignore_residual, s) in [Processor::Intel, Processor::Dec, Processor::Mips]
             .into_iter()
-            .flat_map(|p| [Some(&["mm"][..]), None].map(move |u| (p, u)))
+            .flat_map(|p| [true, false].map(move |u| (p, u)))
             .flat_map(|(p, u)| [false, true].map(move |i| (p, u, i)))
             .flat_map(|(p, u, i)| [0.25f32, 1e36].map(move |s| (p, u, i, s)))
             // DEC floats have no infinity to write the float file's coordinates with
@@ -1812,16 +1813,7 @@ mod tests {
             let read_as = |float: bool| {
                 let scale = if float { -s } else { s };
                 let mut spec = Spec::new(proc, scale, 2, 2);
-                spec.params = vec![
-                    Param("POINT", "USED", V::Scalar16(2)),
-                    Param("POINT", "SCALE", V::ScalarF(scale)),
-                    Param("POINT", "RATE", V::ScalarF(100.0)),
-                    Param("POINT", "FRAMES", V::Scalar16(2)),
-                    Param("POINT", "LABELS", V::S(&["A", "B"])),
-                ];
-                if let Some(u) = units {
-                    spec.params.push(Param("POINT", "UNITS", V::S(u)));
-                }
+                spec.params = two_points(scale, 2, units);
                 // A valid with a camera mask; B flagged but holding coordinates; A at the origin;
                 // B with the largest residual byte and negative coordinates.
                 let samples: [([i16; 3], i16); 4] = [
