@@ -274,12 +274,14 @@ impl IntSamples {
     /// One coordinate in the source's unit and axes, as a float file would hold it.
     #[inline]
     pub fn source(&self, i: usize) -> [f32; 3] {
-        let w = self.words[i];
-        [
-            (w[0] as f64 * self.scale) as f32,
-            (w[1] as f64 * self.scale) as f32,
-            (w[2] as f64 * self.scale) as f32,
-        ]
+        IntSamples::scaled(&self.words[i], self.scale)
+    }
+
+    /// A sample's three coordinate words times `scale`, rounded to f32: the one arithmetic that the reader's
+    /// counts and unit guess and the decoding here share.
+    #[inline]
+    pub fn scaled(w: &[i16; 4], scale: f64) -> [f32; 3] {
+        [(w[0] as f64 * scale) as f32, (w[1] as f64 * scale) as f32, (w[2] as f64 * scale) as f32]
     }
 
     #[inline]

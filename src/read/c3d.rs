@@ -1191,7 +1191,7 @@ impl Samples {
     /// the scale takes past f32 (or a NaN scale) makes the sample a gap, as in [`Samples::push_point`].
     #[inline(always)]
     fn push_word(&mut self, mut w: [i16; 4], scale: f64) {
-        let xyz = [(w[0] as f64 * scale) as f32, (w[1] as f64 * scale) as f32, (w[2] as f64 * scale) as f32];
+        let xyz = IntSamples::scaled(&w, scale);
         let c = &mut self.counts;
         let zero = xyz.iter().all(|v| *v == 0.0);
         if !xyz.iter().all(|v| v.is_finite()) {
@@ -1273,10 +1273,7 @@ fn finish(path: &Path, mut head: Head, mut samples: Samples, options: &Options) 
             } else {
                 let scale = l.scale.abs();
                 let w = &samples.words;
-                guess_unit(w.len(), |i| {
-                    let v = w[i];
-                    [(v[0] as f64 * scale) as f32, (v[1] as f64 * scale) as f32, (v[2] as f64 * scale) as f32]
-                })
+                guess_unit(w.len(), |i| IntSamples::scaled(&w[i], scale))
             };
             let basis = if p95.is_nan() {
                 "no coordinate to judge by, so the C3D default".to_string()
