@@ -3,7 +3,8 @@
 //! stacks state them (see MANIFEST.tsv), units and up axes, the same Maya scene as ASCII 6.1 and binary
 //! 7.5 posed alike; and a malformed corpus (truncations, flipped bytes, inserted garbage) that must come
 //! back `Ok` with arrays that fit or as one line naming the file, never a panic. The agreement with
-//! Blender's importer is `scripts/check_readers_blender.sh`.
+//! Blender's importer is `scripts/check_readers_blender.sh`. And the fuzz seeds (fuzz/seeds/fbx) read alike in
+//! their three encodings.
 
 use std::path::{Path, PathBuf};
 
@@ -163,5 +164,49 @@ fn fuzz_findings_that_read_do_so_quickly() {
         mocapseg::write::gltf::to_glb(&take, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
         let seconds = start.elapsed().as_secs_f64();
         assert!(seconds < 1.0, "{}: {seconds:.2} s", p.display());
+    }
+}
+
+/// The `fbx` fuzz target's seeds (fuzz/seeds/fbx), which `scripts/small_fbx.py` cut from real binary FBX
+/// files: each scene written three ways by that independent writer (binary records, the same with
+/// deflated arrays, ASCII), which ufbx reads by three paths. The three read to the same take, bit for
+/// bit, with a skeleton and more than one frame (so the seeds reach the reader's evaluation, not only its
+/// refusals).
+#[test]
+fn the_fuzz_seeds_read_alike_as_binary_deflated_and_ascii() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/fbx");
+    let mut ascii: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with("-ascii.fbx"))
+        .collect();
+    ascii.sort();
+    assert!(ascii.len() >= 5, "{} ASCII seeds", ascii.len());
+    for a in ascii {
+        let stem = a.to_string_lossy().trim_end_matches("-ascii.fbx").to_string();
+        let encoded: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| {
+                let s = p.to_string_lossy();
+                s.starts_with(&format!("{stem}-bin-")) || s.starts_with(&format!("{stem}-zip-"))
+            })
+            .collect();
+        assert_eq!(encoded.len(), 2, "{stem}: {encoded:?}");
+        let take =
+            |p: &Path| fbx::read(p, &std::fs::read(p).unwrap(), None).unwrap_or_else(|e| panic!("{e}"));
+        let t = take(&a);
+        assert!(t.frames > 1, "{}: {} frames", a.display(), t.frames);
+        assert!(!t.skeleton.as_ref().unwrap().joints.is_empty(), "{}", a.display());
+        for p in encoded {
+            let u = take(&p);
+            assert_eq!(
+                (u.frames, u.frame_rate, u.first_frame, &u.skeleton),
+                (t.frames, t.frame_rate, t.first_frame, &t.skeleton),
+                "{} against {}",
+                p.display(),
+                a.display()
+            );
+        }
     }
 }
