@@ -148,10 +148,11 @@ fn slow_finding(p: &Path) -> bool {
     p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("fuzz-slow-"))
 }
 
-/// Fuzz finding 17 (AddressSanitizer campaign): a mutated ASCII FBX whose bind matrices are far from a
-/// rotation times a scale took nalgebra's rotation iteration 12.7 s in a release build. It reads within a
-/// second now (the iteration is bounded: `read::rotation_of`), into a take whose rotations are finite, and
-/// every writer takes it.
+/// Fuzz findings 17 and 19: mutated ASCII FBX files whose bind matrices are far from a rotation times a
+/// scale. nalgebra's rotation iteration took 12.7 s on the first (17, AddressSanitizer campaign), and
+/// never ended on the second (19), whatever its bound on iterations. They read within a second now
+/// (`read::rotation_of` solves Horn's eigenproblem), into takes whose rotations are finite, and every
+/// writer takes them.
 #[test]
 fn fuzz_findings_that_read_do_so_quickly() {
     let slow: Vec<_> = malformed::findings("fbx").into_iter().filter(|(p, _)| slow_finding(p)).collect();

@@ -451,8 +451,15 @@ pub fn read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Take> {
         warnings.push("no animation stack: the rest pose as one frame".to_string());
     }
     if !nonuniform.is_empty() {
-        let names: Vec<String> =
-            nonuniform.iter().take(5).map(|&n| nodes[n].element.name.to_string()).collect();
+        let names: Vec<String> = nonuniform
+            .iter()
+            .take(5)
+            .map(|&n| match &*nodes[n].element.name {
+                "" if nodes[n].is_root => "the scene's root".to_string(),
+                "" => "a node without a name".to_string(),
+                name => name.to_string(),
+            })
+            .collect();
         warnings.push(format!(
             "{} node(s) with a non-uniform scale ({}): replaced by its geometric mean, so positions below them are approximate",
             nonuniform.len(),

@@ -36,21 +36,47 @@ impl ReadOptions {
     }
 }
 
-/// The most iterations [`rotation_of`] spends; a rotation, or a rotation times a moderate scale, converges
-/// in a handful.
+/// The most iterations [`rotation_of`] spends on its eigenproblem; a 4×4 symmetric matrix takes a
+/// handful.
 const ROTATION_ITERATIONS: usize = 100;
 
-/// The rotation nearest a 3×3 basis, by nalgebra's iteration (`Rotation3::from_matrix`, what
-/// `UnitQuaternion::from_matrix` runs) with its iterations bounded: unbounded, it took 12.7 s on a damaged
-/// FBX's badly scaled bind matrix (fuzz finding 17) and never ends on some others (finding 3). The identity
-/// for a basis that is not finite.
-pub(crate) fn rotation_of(basis: &nalgebra::Matrix3<f64>) -> nalgebra::UnitQuaternion<f64> {
-    use nalgebra::{Rotation3, UnitQuaternion};
-    if !basis.iter().all(|v| v.is_finite()) {
+/// The rotation nearest a 3×3 basis `m` (the proper rotation R that maximises tr(Rᵀm), which is the
+/// nearest in the Frobenius norm): the unit eigenvector of the largest eigenvalue of Horn's symmetric
+/// 4×4 matrix of `m` (Horn 1987, "Closed-form solution of absolute orientation using unit quaternions",
+/// section 4), by nalgebra's symmetric eigensolver with its iterations bounded. Any basis gets an
+/// answer: a scaled, sheared, reflected or rank-deficient one too (then one of the nearest). The identity
+/// for a basis that is zero or not finite, or if the eigensolver does not converge.
+///
+/// Not nalgebra's `Rotation3::from_matrix` (what `UnitQuaternion::from_matrix` runs): its iteration took
+/// 12.7 s on one damaged FBX bind matrix (fuzz finding 17), and on a rank-1 basis its perturbation step
+/// cannot change the distance it tests and never ends, whatever its iteration bound (finding 19).
+pub(crate) fn rotation_of(m: &nalgebra::Matrix3<f64>) -> nalgebra::UnitQuaternion<f64> {
+    use nalgebra::{Matrix4, Quaternion, SymmetricEigen, UnitQuaternion};
+    let size = m.amax();
+    if !(size.is_finite() && size > 0.0) {
         return UnitQuaternion::identity();
     }
-    let r = Rotation3::from_matrix_eps(basis, f64::EPSILON, ROTATION_ITERATIONS, Rotation3::identity());
-    UnitQuaternion::from_rotation_matrix(&r)
+    // The answer for c·m is that for m (c > 0); entries of at most 1 keep the arithmetic in range.
+    let s = m.transpose() / size; // Horn's S: s[(a, b)] = Σ a_a b_b for the rotation taking a to b
+    let (xx, xy, xz) = (s[(0, 0)], s[(0, 1)], s[(0, 2)]);
+    let (yx, yy, yz) = (s[(1, 0)], s[(1, 1)], s[(1, 2)]);
+    let (zx, zy, zz) = (s[(2, 0)], s[(2, 1)], s[(2, 2)]);
+    #[rustfmt::skip]
+    let n = Matrix4::new(
+        xx + yy + zz, yz - zy,       zx - xz,       xy - yx,
+        yz - zy,      xx - yy - zz,  xy + yx,       zx + xz,
+        zx - xz,      xy + yx,       -xx + yy - zz, yz + zy,
+        xy - yx,      zx + xz,       yz + zy,       -xx - yy + zz,
+    );
+    let Some(eigen) = SymmetricEigen::try_new(n, f64::EPSILON, ROTATION_ITERATIONS) else {
+        return UnitQuaternion::identity();
+    };
+    let q = eigen.eigenvectors.column(eigen.eigenvalues.imax()).into_owned();
+    let q = Quaternion::new(q[0], q[1], q[2], q[3]);
+    if !(q.norm() > 0.5 && q.coords.iter().all(|v| v.is_finite())) {
+        return UnitQuaternion::identity();
+    }
+    UnitQuaternion::new_normalize(q)
 }
 
 /// Reads a capture (C3D, BVH, TRC, ASF/AMC, glTF, FBX) into a Take.
@@ -162,5 +188,68 @@ pub fn takes(path: &Path) -> Result<Option<Vec<String>>> {
         Some(Format::Gltf) => gltf::takes(path, &bytes).map(Some),
         Some(Format::Fbx) => fbx::takes(path, &bytes).map(Some),
         _ => Ok(None),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+    use proptest::prelude::*;
+
+    use super::rotation_of;
+
+    fn rotation(axis: [f64; 3], angle: f64) -> UnitQuaternion<f64> {
+        let axis = Vector3::from(axis);
+        if axis.norm() < 1e-3 {
+            return UnitQuaternion::identity();
+        }
+        UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle)
+    }
+
+    proptest! {
+        /// A rotation times a symmetric positive-definite stretch (any scale, any shear) has that
+        /// rotation as its polar factor, the nearest rotation: so the answer is known without nalgebra's
+        /// own iteration.
+        #[test]
+        fn the_polar_factor_of_a_rotation_times_a_stretch(
+            axis in prop::array::uniform3(-1.0f64..1.0),
+            angle in -3.1f64..3.1,
+            stretch in prop::array::uniform3(0.05f64..20.0),
+            shear in prop::array::uniform3(-0.3f64..0.3),
+            scale in prop::sample::select(vec![1e-200, 1e-6, 1.0, 1e6, 1e200]),
+        ) {
+            let r = rotation(axis, angle);
+            // P = Q D Qᵀ with D > 0: symmetric positive definite
+            let q = rotation(shear, 1.0).to_rotation_matrix().into_inner();
+            let p = q * Matrix3::from_diagonal(&Vector3::from(stretch)) * q.transpose();
+            let m = r.to_rotation_matrix().into_inner() * p * scale;
+            let got = rotation_of(&m);
+            prop_assert!(got.angle_to(&r) < 1e-7, "{} rad off", got.angle_to(&r));
+        }
+    }
+
+    #[test]
+    fn every_basis_gets_a_unit_rotation() {
+        let cases = [
+            Matrix3::zeros(),
+            Matrix3::from_diagonal(&Vector3::new(1.0, 0.0, 0.0)), // rank 1: nalgebra's iteration never ends
+            Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0)),
+            Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0)), // a reflection
+            Matrix3::from_element(1.0),
+            Matrix3::from_element(f64::MAX),
+            Matrix3::from_element(f64::MIN_POSITIVE),
+            Matrix3::from_element(f64::NAN),
+            Matrix3::from_element(f64::INFINITY),
+        ];
+        for m in cases {
+            let q = rotation_of(&m);
+            assert!((q.norm() - 1.0).abs() < 1e-12 && q.coords.iter().all(|v| v.is_finite()), "{m}: {q}");
+        }
+        // a rank-2 basis that spans the x-y plane as the identity does: the identity
+        let q = rotation_of(&Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.0)));
+        assert!(q.angle() < 1e-12, "{}", q.angle());
+        // the old path on an exact rotation, for comparison: the same to rounding
+        let r = Rotation3::from_euler_angles(0.3, -1.2, 2.0);
+        assert!(rotation_of(r.matrix()).angle_to(&UnitQuaternion::from_rotation_matrix(&r)) < 1e-12);
     }
 }
