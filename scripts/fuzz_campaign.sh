@@ -12,6 +12,8 @@
 # scripts/setup_fuzz.sh and scripts/fuzz_corpus.sh first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# ufbx's C code with coverage that libFuzzer sees (scripts/fuzz_cc.sh, fuzz/coverage.c)
+export CC="$PWD/scripts/fuzz_cc.sh"
 target=$1 sanitizer=$2 max_len=$3 runs=$4 seconds=$5
 mkdir -p fuzz/logs
 log=fuzz/logs/$target-$sanitizer-$max_len.log

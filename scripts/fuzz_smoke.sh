@@ -6,6 +6,8 @@
 # out of memory; the log and the failing input are kept in fuzz/logs/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# ufbx's C code with coverage that libFuzzer sees (scripts/fuzz_cc.sh, fuzz/coverage.c)
+export CC="$PWD/scripts/fuzz_cc.sh"
 seconds=${1:-30}
 (cd fuzz && cargo fmt --check)
 # a fresh corpus of the seeds alone, so that a run does not depend on what earlier runs added
