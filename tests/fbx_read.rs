@@ -176,23 +176,19 @@ fn fuzz_findings_that_read_do_so_quickly() {
 #[test]
 fn the_fuzz_seeds_read_alike_as_binary_deflated_and_ascii() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/fbx");
-    let mut ascii: Vec<PathBuf> = std::fs::read_dir(&dir)
+    let mut seeds: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.to_string_lossy().ends_with("-ascii.fbx"))
+        .map(|e| e.unwrap().path().to_string_lossy().into_owned())
+        .filter(|p| p.ends_with(".fbx"))
         .collect();
-    ascii.sort();
-    assert!(ascii.len() >= 5, "{} ASCII seeds", ascii.len());
-    for a in ascii {
-        let stem = a.to_string_lossy().trim_end_matches("-ascii.fbx").to_string();
-        let encoded: Vec<PathBuf> = std::fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| {
-                let s = p.to_string_lossy();
-                s.starts_with(&format!("{stem}-bin-")) || s.starts_with(&format!("{stem}-zip-"))
-            })
-            .collect();
+    seeds.sort();
+    let scenes: Vec<&str> = seeds.iter().filter_map(|p| p.strip_suffix("-ascii.fbx")).collect();
+    assert!(scenes.len() >= 5, "{} ASCII seeds", scenes.len());
+    for stem in scenes {
+        let a = PathBuf::from(format!("{stem}-ascii.fbx"));
+        let (bin, zip) = (format!("{stem}-bin-"), format!("{stem}-zip-"));
+        let encoded: Vec<&String> =
+            seeds.iter().filter(|p| p.starts_with(&bin) || p.starts_with(&zip)).collect();
         assert_eq!(encoded.len(), 2, "{stem}: {encoded:?}");
         let take =
             |p: &Path| fbx::read(p, &std::fs::read(p).unwrap(), None).unwrap_or_else(|e| panic!("{e}"));
@@ -200,7 +196,8 @@ fn the_fuzz_seeds_read_alike_as_binary_deflated_and_ascii() {
         assert!(t.frames > 1, "{}: {} frames", a.display(), t.frames);
         assert!(!t.skeleton.as_ref().unwrap().joints.is_empty(), "{}", a.display());
         for p in encoded {
-            let u = take(&p);
+            let p = Path::new(p);
+            let u = take(p);
             assert_eq!(
                 (u.frames, u.frame_rate, u.first_frame, &u.skeleton),
                 (t.frames, t.frame_rate, t.first_frame, &t.skeleton),
