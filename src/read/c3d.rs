@@ -1511,7 +1511,7 @@ mod tests {
 
     struct Param<'a>(&'a str, &'a str, V<'a>);
 
-    /// The POINT group of two markers, A and B, over `frames` frames at 100 Hz, in mm unless `units` is None.
+    /// The POINT group of two markers, A and B, over `frames` frames at 100 Hz; POINT:UNITS "mm" when `units`.
     fn two_points(scale: f32, frames: i16, units: bool) -> Vec<Param<'static>> {
         let mut params = vec![
             Param("POINT", "USED", V::Scalar16(2)),
