@@ -58,6 +58,9 @@ const USAGE: &[(&str, &[&str], &[&str])] = &[
     ("convert", &["--episodes", "--whole-body", "all"], &["--whole-body all", "consensus or tuples"]),
     ("convert", &["--bodies", "plug-in-gate"], &["--bodies plug-in-gate", "presets: plug-in-gait"]),
     ("convert", &["--no-such-flag"], &["--no-such-flag"]),
+    ("convert", &["--key-error", "0"], &["--key-error", "positive"]),
+    ("convert", &["--key-error", "nan"], &["--key-error", "positive"]),
+    ("convert", &["--key-error", "-0.001"], &["--key-error", "positive"]),
     // combinations that make no sense
     ("convert", &["--segments", "5", "--max-error", "0.1"], &["--segments and --max-error", "one of"]),
     ("convert", &["--penalty", "1", "--max-error-linf", "0.1"], &["--max-error-linf and --penalty"]),
@@ -211,6 +214,28 @@ fn bad_input_files_exit_1_and_success_exits_0() {
             let named = bad.iter().find(|b| args.iter().any(|a| a.ends_with(*b))).unwrap();
             assert!(err.contains(named), "{args:?}: {err}");
         }
+    }
+}
+
+#[test]
+fn key_error_is_refused_for_formats_that_key_every_frame() {
+    let d = tmp("keys");
+    for ext in ["bvh", "c3d", "trc", "usda"] {
+        let out = d.join(format!("out.{ext}"));
+        let o = run(&[
+            "convert",
+            &sample("xia_angry_13_000.bvh"),
+            "-o",
+            &out.display().to_string(),
+            "--key-error",
+            "0.001",
+        ]);
+        let err = usage_error(&o, ext);
+        assert!(
+            err.contains("--key-error") && err.contains(".glb") && err.contains(&format!("out.{ext}")),
+            "{err}"
+        );
+        assert!(!out.exists(), "{ext}: a refused conversion wrote its output");
     }
 }
 

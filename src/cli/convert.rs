@@ -8,11 +8,24 @@ use super::{ConvertArgs, print_warnings};
 pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     args.read.check()?;
     let analysis = args.analysis.options(false)?;
+    if let Some(d) = args.key_error {
+        use mocapseg::write::OutputFormat;
+        let format = mocapseg::write::OutputFormat::from_path(&args.output)?;
+        if !matches!(format, OutputFormat::Glb | OutputFormat::Gltf) {
+            return Err(super::usage(format!(
+                "--key-error {d} applies to .glb and .gltf outputs; {} keeps a key at every frame",
+                args.output.display()
+            )));
+        }
+    }
     mocapseg::write::check_not_input(&args.input, &args.output)?;
     let take = args.read.load(&args.input)?;
     args.read.check_format(&args.input, take.source.format)?;
     args.analysis.check_format(&args.input, take.source.format)?;
-    let (options, notes) = annotate(&take, &args.input, analysis.as_ref())?;
+    let (mut options, notes) = annotate(&take, &args.input, analysis.as_ref())?;
+    if let Some(d) = args.key_error {
+        options.keys = Some(mocapseg::segment::keys::key_frames(&take, d)?);
+    }
     mocapseg::write::write_any(&take, &args.output, &options)?;
     // printed once the output is written: a refusal is its one line, without the warnings that led to it
     print_warnings(&take, &args.input);

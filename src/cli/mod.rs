@@ -240,6 +240,11 @@ pub struct ConvertArgs {
     /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh, .c3d or .trc.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Sparse keys (.glb, .gltf): every channel keeps only the keys it needs so that every joint's (or
+    /// marker's) world position, interpolated as a glTF reader does, stays within D metres of the
+    /// key-per-frame export at every frame. Example: --key-error 0.001 (1 mm).
+    #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
+    pub key_error: Option<f64>,
     #[command(flatten)]
     pub read: InputArgs,
     #[command(flatten)]

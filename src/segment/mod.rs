@@ -19,6 +19,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod cost;
+pub mod keys;
 pub mod linear;
 pub mod newton;
 pub mod signal;

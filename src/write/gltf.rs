@@ -61,6 +61,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde_json::json as value;
 
 use crate::annotation::{Annotation, EpisodeAnnotation};
+use crate::segment::keys::KeyFrames;
 use crate::take::{Markers, Skeleton};
 use crate::write::{atomic_write, atomic_write_with};
 use crate::{Error, Result, Take};
@@ -80,6 +81,9 @@ pub struct GltfOptions {
     pub annotation: Option<Annotation>,
     /// Which clips an annotation adds besides the whole take (default episodes only).
     pub clips: ClipMode,
+    /// Sparse keys (default none: a key at every frame): the frames each channel keeps, as
+    /// [`crate::segment::keys`] chose them. Each channel then has its own key times.
+    pub keys: Option<KeyFrames>,
 }
 
 impl Default for GltfOptions {
@@ -90,6 +94,7 @@ impl Default for GltfOptions {
             pretty: false,
             annotation: None,
             clips: ClipMode::Episodes,
+            keys: None,
         }
     }
 }
@@ -190,6 +195,9 @@ struct Track {
     /// Byte offset of frame 0's key inside the view.
     offset: u64,
     type_: accessor::Type,
+    /// Sparse keys: the index of the track's key frames in [`GltfDocument::key_sets`]; `None`: a key at
+    /// every frame.
+    keys: Option<usize>,
 }
 
 impl Track {
@@ -216,6 +224,13 @@ pub struct GltfDocument {
     tracks: Vec<Track>,
     joint_nodes: Vec<u32>,
     marker_nodes: Vec<u32>,
+    /// The sparse keys asked for, if any.
+    keys: Option<std::sync::Arc<KeyFrames>>,
+    /// Distinct key frame sets of the sparse tracks, and where each one's times start in
+    /// `key_times_view` (bytes).
+    key_sets: Vec<(Vec<u32>, u64)>,
+    key_set_index: std::collections::HashMap<Vec<u32>, usize>,
+    key_times_view: Option<Index<buffer::View>>,
 }
 
 impl GltfDocument {
@@ -248,7 +263,14 @@ impl GltfDocument {
             tracks: Vec::new(),
             joint_nodes: Vec::new(),
             marker_nodes: Vec::new(),
+            keys: options.keys.clone().map(std::sync::Arc::new),
+            key_sets: Vec::new(),
+            key_set_index: std::collections::HashMap::new(),
+            key_times_view: None,
         };
+        if let Some(keys) = &doc.keys {
+            check_keys(take, skeleton, markers, keys)?;
+        }
         doc.root.asset.generator = Some(format!("mocapseg {}", env!("CARGO_PKG_VERSION")));
         if frames > 0 && (skeleton.is_some() || markers.is_some()) {
             doc.add_times(take)?;
@@ -291,6 +313,7 @@ impl GltfDocument {
         });
         doc.root.scene = Some(Index::new(0));
 
+        doc.add_key_times();
         if frames > 0 && !doc.tracks.is_empty() {
             doc.add_clip(&stem, 0, frames)?;
         }
@@ -302,7 +325,7 @@ impl GltfDocument {
     /// times stay on the take's clock (the clip starts at `start_frame / frame_rate` s). Returns the index
     /// of the new animation in the document.
     pub fn add_clip(&mut self, name: &str, start_frame: usize, end_frame: usize) -> Result<usize> {
-        let times_view = match self.times_view {
+        let times_view = match self.times_view.or(self.key_times_view) {
             Some(v) if start_frame < end_frame && end_frame <= self.frames && !self.tracks.is_empty() => v,
             _ => {
                 return Err(Error::Invalid(format!(
@@ -317,23 +340,58 @@ impl GltfDocument {
             (Some(&a), Some(&b)) => (a, b),
             _ => return Err(Error::Invalid(format!("clip '{name}': frames past the take's end"))),
         };
-        let input = self.push_accessor(Window {
-            view: times_view,
-            byte_offset: 4 * start_frame as u64,
-            count,
-            component: accessor::ComponentType::F32,
-            type_: accessor::Type::Scalar,
-            min_max: Some((value!([first]), value!([last]))),
-            normalized: false,
+        let dense_input = self.tracks.iter().any(|t| t.keys.is_none()).then(|| {
+            self.push_accessor(Window {
+                view: times_view,
+                byte_offset: 4 * start_frame as u64,
+                count,
+                component: accessor::ComponentType::F32,
+                type_: accessor::Type::Scalar,
+                min_max: Some((value!([first]), value!([last]))),
+                normalized: false,
+            })
         });
+        // Sparse tracks: the keys from the last one at or before the clip's first frame to the first one
+        // at or after its last, one input accessor per distinct window.
+        let mut sparse_inputs: std::collections::HashMap<(usize, usize, usize), Index<json::Accessor>> =
+            std::collections::HashMap::new();
         let mut samplers = Vec::with_capacity(self.tracks.len());
         let mut channels = Vec::with_capacity(self.tracks.len());
         for k in 0..self.tracks.len() {
             let track = self.tracks[k];
+            let (input, first_key, key_count) = match (track.keys, dense_input) {
+                (None, Some(input)) => (input, start_frame, count),
+                (Some(set), _) => {
+                    let frames = &self.key_sets[set].0;
+                    let k0 = frames.partition_point(|&f| f as usize <= start_frame).saturating_sub(1);
+                    let k1 = frames.partition_point(|&f| (f as usize) < end_frame - 1).min(frames.len() - 1);
+                    let input = match sparse_inputs.get(&(set, k0, k1)) {
+                        Some(&input) => input,
+                        None => {
+                            let (a, b) = (self.times[frames[k0] as usize], self.times[frames[k1] as usize]);
+                            let input = self.push_accessor(Window {
+                                view: self.key_times_view.unwrap_or(times_view),
+                                byte_offset: self.key_sets[set].1 + 4 * k0 as u64,
+                                count: k1 - k0 + 1,
+                                component: accessor::ComponentType::F32,
+                                type_: accessor::Type::Scalar,
+                                min_max: Some((value!([a]), value!([b]))),
+                                normalized: false,
+                            });
+                            sparse_inputs.insert((set, k0, k1), input);
+                            input
+                        }
+                    };
+                    (input, k0, k1 - k0 + 1)
+                }
+                (None, None) => {
+                    return Err(Error::Invalid(format!("clip '{name}': a dense track without key times")));
+                }
+            };
             let output = self.push_accessor(Window {
                 view: track.view,
-                byte_offset: track.offset + track.key_size() * start_frame as u64,
-                count,
+                byte_offset: track.offset + track.key_size() * first_key as u64,
+                count: key_count,
                 component: accessor::ComponentType::F32,
                 type_: track.type_,
                 min_max: None,
@@ -761,11 +819,41 @@ impl GltfDocument {
                 ));
             }
             times.push(t);
-            self.put_f32(t);
+            if self.keys.is_none() {
+                self.put_f32(t);
+            }
         }
-        self.times_view = Some(self.end_view(start, "times", None));
+        if self.keys.is_none() {
+            self.times_view = Some(self.end_view(start, "times", None));
+        }
         self.times = times;
         Ok(())
+    }
+
+    /// The index of a sparse track's key frames among the document's distinct sets.
+    fn key_set(&mut self, frames: &[u32]) -> usize {
+        if let Some(&k) = self.key_set_index.get(frames) {
+            return k;
+        }
+        self.key_sets.push((frames.to_vec(), 0));
+        self.key_set_index.insert(frames.to_vec(), self.key_sets.len() - 1);
+        self.key_sets.len() - 1
+    }
+
+    /// The times of every distinct set of sparse key frames, one after the other in one view.
+    fn add_key_times(&mut self) {
+        if self.key_sets.is_empty() {
+            return;
+        }
+        let start = self.begin_view();
+        for k in 0..self.key_sets.len() {
+            self.key_sets[k].1 = (self.bin.len() - start) as u64;
+            for i in 0..self.key_sets[k].0.len() {
+                let t = self.times[self.key_sets[k].0[i] as usize];
+                self.put_f32(t);
+            }
+        }
+        self.key_times_view = Some(self.end_view(start, "key times", None));
     }
 
     /// Joint and end-site nodes, the skin, the bone mesh, and the joints' tracks. Returns the nodes to
@@ -975,15 +1063,32 @@ impl GltfDocument {
                     .enumerate()
                     .for_each(|(j, out)| encode(j, out));
             }
+            // Sparse keys: each joint's kept keys moved down over the dense ones (a kept key never lies
+            // after its dense place, so the copy never overwrites a key still to be moved).
+            let mut offsets: Vec<(u64, Option<usize>)> =
+                (0..joints.len()).map(|j| ((j * frames * 16) as u64, None)).collect();
+            if let Some(keys) = self.keys.clone() {
+                let mut w = start;
+                for (j, kept) in keys.rotations.iter().enumerate() {
+                    offsets[j] = ((w - start) as u64, Some(self.key_set(kept)));
+                    for &f in kept {
+                        let src = start + (j * frames + f as usize) * 16;
+                        self.bin.copy_within(src..src + 16, w);
+                        w += 16;
+                    }
+                }
+                self.bin.truncate(w);
+            }
             let view = self.end_view(start, "joint rotations", None);
-            for j in 0..joints.len() {
+            for (j, (offset, keys)) in offsets.into_iter().enumerate() {
                 self.tracks.push(Track {
                     node: Index::new(base + j as u32),
                     path: animation::Property::Rotation,
                     interpolation: animation::Interpolation::Linear,
                     view,
-                    offset: (j * frames * 16) as u64,
+                    offset,
                     type_: accessor::Type::Vec4,
+                    keys,
                 });
             }
             // Translations of the joints whose translation changes.
@@ -991,14 +1096,26 @@ impl GltfDocument {
                 let start = self.begin_view();
                 self.bin.reserve(animated.iter().filter(|&&a| a).count() * frames * 12);
                 let mut offsets = Vec::new();
+                let keys = self.keys.clone();
                 for j in (0..joints.len()).filter(|&j| animated[j]) {
-                    offsets.push((j, (self.bin.len() - start) as u64));
-                    for f in 0..frames {
-                        self.put_vec3(tf(f, j));
+                    let offset = (self.bin.len() - start) as u64;
+                    match keys.as_ref().map(|k| &k.translations[j]) {
+                        Some(kept) => {
+                            offsets.push((j, offset, Some(self.key_set(kept))));
+                            for &f in kept {
+                                self.put_vec3(tf(f as usize, j));
+                            }
+                        }
+                        None => {
+                            offsets.push((j, offset, None));
+                            for f in 0..frames {
+                                self.put_vec3(tf(f, j));
+                            }
+                        }
                     }
                 }
                 let view = self.end_view(start, "joint translations", None);
-                for (j, offset) in offsets {
+                for (j, offset, keys) in offsets {
                     self.tracks.push(Track {
                         node: Index::new(base + j as u32),
                         path: animation::Property::Translation,
@@ -1006,6 +1123,7 @@ impl GltfDocument {
                         view,
                         offset,
                         type_: accessor::Type::Vec3,
+                        keys,
                     });
                 }
             }
@@ -1038,7 +1156,8 @@ impl GltfDocument {
         // Per marker: held positions (one reused buffer), then its keys appended to the two views' byte
         // runs. The two views are built in separate passes so each stays contiguous.
         let mut held: Vec<[f32; 3]> = Vec::with_capacity(frames);
-        let mut translation_tracks: Vec<(usize, u64)> = Vec::new();
+        let mut translation_tracks: Vec<(usize, u64, Option<usize>)> = Vec::new();
+        let keys = self.keys.clone();
         let mut gappy: Vec<usize> = Vec::new();
         let base = self.root.nodes.len() as u32;
         let translation_start = self.begin_view();
@@ -1075,9 +1194,20 @@ impl GltfDocument {
                 node.scale = Some([0.0; 3]);
             }
             if held.iter().any(|p| *p != held[0]) {
-                translation_tracks.push((m, (self.bin.len() - translation_start) as u64));
-                for &p in &held {
-                    self.put_vec3(p);
+                let offset = (self.bin.len() - translation_start) as u64;
+                match keys.as_ref().map(|k| &k.markers[m]) {
+                    Some(kept) => {
+                        translation_tracks.push((m, offset, Some(self.key_set(kept))));
+                        for &f in kept {
+                            self.put_vec3(held[f as usize]);
+                        }
+                    }
+                    None => {
+                        translation_tracks.push((m, offset, None));
+                        for &p in &held {
+                            self.put_vec3(p);
+                        }
+                    }
                 }
             }
             if seen < frames {
@@ -1088,7 +1218,7 @@ impl GltfDocument {
         self.marker_nodes = (0..count as u32).map(|m| base + m).collect();
         if !translation_tracks.is_empty() {
             let view = self.end_view(translation_start, "marker translations", None);
-            for (m, offset) in translation_tracks {
+            for (m, offset, keys) in translation_tracks {
                 self.tracks.push(Track {
                     node: Index::new(base + m as u32),
                     path: animation::Property::Translation,
@@ -1096,26 +1226,45 @@ impl GltfDocument {
                     view,
                     offset,
                     type_: accessor::Type::Vec3,
+                    keys,
                 });
             }
         }
         if !gappy.is_empty() {
             let start = self.begin_view();
+            let mut offsets = Vec::with_capacity(gappy.len());
             for &m in &gappy {
-                for f in 0..frames {
-                    let s = if valid(f, m) { 1.0 } else { 0.0 };
-                    self.put_vec3([s; 3]);
+                let offset = (self.bin.len() - start) as u64;
+                if keys.is_some() {
+                    // STEP holds a key until the next: with sparse keys only the first frame, every
+                    // change and the last frame are kept, which loses nothing.
+                    let kept: Vec<u32> = (0..frames)
+                        .filter(|&f| f == 0 || f + 1 == frames || valid(f, m) != valid(f - 1, m))
+                        .map(|f| f as u32)
+                        .collect();
+                    offsets.push((offset, Some(self.key_set(&kept))));
+                    for &f in &kept {
+                        let s = if valid(f as usize, m) { 1.0 } else { 0.0 };
+                        self.put_vec3([s; 3]);
+                    }
+                } else {
+                    offsets.push((offset, None));
+                    for f in 0..frames {
+                        let s = if valid(f, m) { 1.0 } else { 0.0 };
+                        self.put_vec3([s; 3]);
+                    }
                 }
             }
             let view = self.end_view(start, "marker visibility", None);
-            for (k, &m) in gappy.iter().enumerate() {
+            for (&m, (offset, keys)) in gappy.iter().zip(offsets) {
                 self.tracks.push(Track {
                     node: Index::new(base + m as u32),
                     path: animation::Property::Scale,
                     interpolation: animation::Interpolation::Step,
                     view,
-                    offset: (k * frames * 12) as u64,
+                    offset,
                     type_: accessor::Type::Vec3,
+                    keys,
                 });
             }
         }
@@ -1483,6 +1632,50 @@ fn check_skeleton(take: &Take, s: &Skeleton) -> Result<()> {
                     i / joints
                 ),
             ));
+        }
+    }
+    Ok(())
+}
+
+/// Sparse keys must name, for every joint and marker of this take, increasing frames from the first to the
+/// last.
+fn check_keys(
+    take: &Take,
+    skeleton: Option<&Skeleton>,
+    markers: Option<&Markers>,
+    keys: &KeyFrames,
+) -> Result<()> {
+    let frames = take.frames;
+    let joints = skeleton.map_or(0, |s| s.joints.len());
+    let count = markers.map_or(0, |m| m.count());
+    let sets = [
+        ("rotation", &keys.rotations, joints),
+        ("translation", &keys.translations, joints),
+        ("marker", &keys.markers, count),
+    ];
+    if keys.frames != frames {
+        return Err(invalid(take, format!("sparse keys for {} frames, the take has {frames}", keys.frames)));
+    }
+    for (what, lists, expected) in sets {
+        if lists.len() != expected {
+            return Err(invalid(
+                take,
+                format!("sparse {what} keys for {} channels, the take has {expected}", lists.len()),
+            ));
+        }
+        for (i, kept) in lists.iter().enumerate() {
+            let ordered = kept.windows(2).all(|w| w[0] < w[1]);
+            let ends = frames == 0
+                || (kept.first() == Some(&0) && kept.last().map(|&f| f as usize + 1) == Some(frames));
+            if !ordered || !ends {
+                return Err(invalid(
+                    take,
+                    format!(
+                        "sparse {what} keys of channel {i} are not increasing frames from 0 to {}",
+                        frames.saturating_sub(1)
+                    ),
+                ));
+            }
         }
     }
     Ok(())

@@ -61,6 +61,8 @@ pub struct WriteOptions {
     pub annotation: Option<crate::annotation::Annotation>,
     /// Which clips an annotated glTF gets besides the whole take (see [`gltf::ClipMode`]).
     pub clips: gltf::ClipMode,
+    /// Sparse keys (glTF only; see [`gltf::GltfOptions::keys`]); `None`: a key at every frame.
+    pub keys: Option<crate::segment::keys::KeyFrames>,
 }
 
 /// The output formats, by extension.
@@ -109,9 +111,20 @@ pub fn check_not_input(input: &Path, output: &Path) -> Result<()> {
 
 /// Writes `take` to `path` in the format its extension names.
 pub fn write_any(take: &crate::Take, path: &Path, options: &WriteOptions) -> Result<()> {
-    match OutputFormat::from_path(path)? {
+    let format = OutputFormat::from_path(path)?;
+    if options.keys.is_some() && !matches!(format, OutputFormat::Glb | OutputFormat::Gltf) {
+        return Err(Error::Invalid(format!(
+            "{}: sparse keys are written to .glb and .gltf only (BVH, C3D and TRC keep every frame)",
+            path.display()
+        )));
+    }
+    match format {
         OutputFormat::Glb | OutputFormat::Gltf => {
-            let gltf_options = gltf::GltfOptions { clips: options.clips, ..gltf::GltfOptions::default() };
+            let gltf_options = gltf::GltfOptions {
+                clips: options.clips,
+                keys: options.keys.clone(),
+                ..gltf::GltfOptions::default()
+            };
             gltf::write_annotated(take, options.annotation.as_ref(), path, &gltf_options)
         }
         OutputFormat::Usda => {
