@@ -794,3 +794,102 @@ fn rotate(q: &[f64; 4], v: &[f64; 3]) -> [f64; 3] {
     let ut = cross(&u, &t);
     [0, 1, 2].map(|c| v[c] + w * t[c] + ut[c])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small generator, so that the curves are the same on every run.
+    fn noise(seed: &mut u64) -> f64 {
+        *seed ^= *seed << 13;
+        *seed ^= *seed >> 7;
+        *seed ^= *seed << 17;
+        (*seed % 10_000) as f64 / 10_000.0 - 0.5
+    }
+
+    /// Fewest keys by brute force: every edge's exact error, breadth-first over the frames.
+    fn brute(c: &Channel, bound: f64) -> usize {
+        let n = c.times.len();
+        let mut best = vec![usize::MAX; n];
+        best[0] = 1;
+        for b in 1..n {
+            for a in 0..b {
+                if best[a] != usize::MAX && c.error_linf(a, b) <= bound {
+                    best[b] = best[b].min(best[a] + 1);
+                }
+            }
+        }
+        best[n - 1]
+    }
+
+    fn rotation_curve(n: usize, seed: &mut u64, jitter: f64) -> Vec<f64> {
+        (0..n)
+            .flat_map(|f| {
+                let t = f as f64 / 30.0;
+                let axis = nalgebra::Vector3::new(1.0, 0.3 * t.sin(), 0.2).normalize();
+                let angle = 1.5 * (2.0 * t).sin() + jitter * noise(seed);
+                let q =
+                    nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
+                let c = q.coords;
+                [c.x, c.y, c.z, c.w]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn keys_are_the_brute_force_fewest_for_rotations_and_translations() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        for trial in 0..12 {
+            let n = 30 + 7 * trial;
+            let times = written_times(n, 30.0);
+            let jitter = [0.0, 0.002, 0.02][trial % 3];
+            let rot = rotation_curve(n, &mut seed, jitter);
+            let pos: Vec<f64> = (0..n)
+                .flat_map(|f| {
+                    let t = f as f64 / 30.0;
+                    [t.sin(), 0.5 * t * t, 0.1 * (3.0 * t).cos()].map(|v| v + jitter * noise(&mut seed))
+                })
+                .collect();
+            for bound in [1e-3, 1e-2, 5e-2] {
+                for (values, dim, scale) in [(&rot, 4, 0.8), (&pos, 3, 1.0)] {
+                    let (kept, reached) = keep(values, dim, &times, scale, bound).unwrap();
+                    let c = Channel::new(values, dim, &times, scale, bound);
+                    assert_eq!(kept.len(), brute(&c, bound), "trial {trial}, dim {dim}, bound {bound}");
+                    assert!(reached <= bound);
+                    // the reached error is the true one of the kept keys
+                    let worst = kept
+                        .windows(2)
+                        .map(|w| c.error_linf(w[0] as usize, w[1] as usize))
+                        .fold(0.0, f64::max);
+                    assert_eq!(worst, reached);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lower_and_upper_bounds_hold_on_every_edge() {
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let n = 60;
+        let times = written_times(n, 120.0);
+        let rot = rotation_curve(n, &mut seed, 0.01);
+        for (values, dim) in [(&rot, 4)] {
+            let c = Channel::new(values, dim, &times, 0.7, 0.0);
+            for b in 1..n {
+                for a in 0..b {
+                    let e = c.error_linf(a, b);
+                    let (_, g) = c.lower_bound(a, b).unwrap();
+                    assert!(g <= e, "g {g} > e {e} on [{a}, {b}]");
+                    let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+                    for f in a..=b {
+                        for k in 0..4 {
+                            lo[k] = lo[k].min(c.at(f)[k]);
+                            hi[k] = hi[k].max(c.at(f)[k]);
+                        }
+                    }
+                    assert!(c.box_bound(a, b, &lo, &hi) >= e, "box below the error on [{a}, {b}]");
+                }
+            }
+        }
+    }
+}
