@@ -94,6 +94,8 @@ const USAGE: &[(&str, &[&str], &[&str])] = &[
     ("batch", &["--shard", "1/2", "--shard-count", "4"], &["--shard-count applies to --shard auto"]),
     ("batch", &["--segments", "5", "--max-error", "0.1"], &["--segments and --max-error"]),
     ("batch", &["--model", "poly"], &["--model poly is for CSV/NPY signals"]),
+    ("batch", &["--to", "bvh", "--key-error", "0.001"], &["--key-error", "--to glb"]),
+    ("batch", &["--key-error", "0"], &["--key-error", "positive"]),
 ];
 
 fn command(sub: &str, out: &std::path::Path, extra: &[&str]) -> Vec<String> {

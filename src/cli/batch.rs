@@ -93,6 +93,14 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     if args.analysis.rate.is_some() {
         return Err(usage("--rate applies to CSV/NPY signals; batch reads captures, which state their rate"));
     }
+    if let Some(d) = args.key_error
+        && !matches!(args.to.as_str(), "glb" | "gltf")
+    {
+        return Err(usage(format!(
+            "--key-error {d} applies to --to glb and --to gltf; {} keeps a key at every frame",
+            args.to
+        )));
+    }
     if let Some(m @ ("l2" | "poly")) = args.analysis.model.as_deref() {
         return Err(usage(format!(
             "--model {m} is for CSV/NPY signals; batch reads captures (newton or linear)"
@@ -270,7 +278,10 @@ fn convert_one(
         if strict && status != Status::Ok {
             anyhow::bail!("{}: --strict: {}: {}", input.display(), status.name(), reason.unwrap_or_default());
         }
-        let (write_options, notes) = super::convert::annotate(&take, input, analysis)?;
+        let (mut write_options, notes) = super::convert::annotate(&take, input, analysis)?;
+        if let Some(d) = args.key_error {
+            write_options.keys = Some(mocapseg::segment::keys::key_frames(&take, d)?);
+        }
         report.warnings.extend(notes);
         if strict && let Some(w) = report.warnings.first() {
             let n = report.warnings.len();
@@ -363,7 +374,15 @@ fn summary(reports: &[FileReport], seconds: f64) -> String {
 /// What decides whether an output is up to date besides its input: the version, the output format and
 /// every reading and analysis option (not `--jobs`, `--json`, `--shard`, `--force`).
 fn options_fingerprint(args: &BatchArgs) -> String {
-    format!("mocapseg {} --to {} {:?} {:?}", env!("CARGO_PKG_VERSION"), args.to, args.read, args.analysis)
+    // --key-error only when given, so that the manifests of earlier runs still match
+    let keys = args.key_error.map(|d| format!(" --key-error {d}")).unwrap_or_default();
+    format!(
+        "mocapseg {} --to {}{keys} {:?} {:?}",
+        env!("CARGO_PKG_VERSION"),
+        args.to,
+        args.read,
+        args.analysis
+    )
 }
 
 /// The manifest: what earlier runs into this output folder did, one JSON line per finished file, appended

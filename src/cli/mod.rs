@@ -348,6 +348,9 @@ pub struct BatchArgs {
     /// Output format.
     #[arg(long, default_value = "glb", value_parser = ["glb", "gltf", "usda", "bvh", "c3d", "trc"])]
     pub to: String,
+    /// Sparse keys within D metres of every world position (--to glb or gltf), as `convert --key-error`.
+    #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
+    pub key_error: Option<f64>,
     /// Convert only shard I of N (1-based) of the sorted file list, e.g. for a cluster job array; `auto`
     /// reads the array index and size of Slurm, Kubernetes Indexed Jobs, AWS Batch or SGE from the
     /// environment (see the README).
