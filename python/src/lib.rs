@@ -541,6 +541,10 @@ fn convert(
                 Err(e) => return Err(e.into()),
             }
         }
+        if let Some(d) = a.key_error {
+            // sparse keys as `convert --key-error`; write_any refuses them for formats that key every frame
+            write.keys = Some(mocapseg::segment::keys::key_frames(&take, d)?);
+        }
         mocapseg::write::write_any(&take, &dst, &write)?;
         let mut warnings = cli::path_warnings(&take, &path);
         warnings.extend(notes);
