@@ -67,7 +67,7 @@ def main():
     results = []
     with open(rows_path, "w") as rows_file:
         for src in takes(a.data):
-            if a.only and a.only not in src:
+            if a.only and not any(o in src for o in a.only.split(",")):
                 continue
             stem = os.path.basename(src).rsplit(".", 1)[0]
             dense = os.path.join(a.out, f"{stem}.dense.glb")
@@ -78,6 +78,7 @@ def main():
                 results.append(row)
                 continue
             cache = {}
+            dense_world = measure_keys.world_positions(dense)
 
             def measured(path, keep=False):
                 # a peer's file is measured once and its figures kept beside it (a rerun for a new
@@ -88,13 +89,13 @@ def main():
                         with open(memo) as f:
                             cache[path] = json.load(f)
                     else:
-                        cache[path] = measure_keys.measure(dense, [path])[1]
+                        cache[path] = compare(dense_world, path)
                         if keep:
                             with open(memo, "w") as f:
                                 json.dump(cache[path], f)
                 return cache[path]
 
-            base = measure_keys.measure(dense, [])[0]
+            base = {"keys": dense_world[2], "bytes": dense_world[3]}
             if base["keys"] == 0:
                 row = {"take": src, "refused": "no animation"}
                 rows_file.write(json.dumps(row) + "\n")
@@ -125,14 +126,27 @@ def main():
                                 continue
                         m = measured(out, keep=True)
                         if m["worst_m"] <= d and m.get("missing_nodes", 0) == 0:
-                            if best is None or m["keys"] < best["keys"]:
-                                best = {"setting": s, "keys": m["keys"], "bytes": m["bytes"], "worst": m["worst_m"]}
+                            # settings run from the fewest keys to the most: the first within d is the best
+                            best = {"setting": s, "keys": m["keys"], "bytes": m["bytes"], "worst": m["worst_m"]}
+                            break
                     row[peer] = best
                 rows_file.write(json.dumps(row) + "\n")
                 rows_file.flush()
                 results.append(row)
                 print(json.dumps(row), flush=True)
     table(results, bounds)
+
+
+def compare(dense_world, path):
+    dense, t = dense_world[0], dense_world[1]
+    sparse, _, keys, size = measure_keys.world_positions(path, t)
+    worst, missing = 0.0, 0
+    for name, pos in dense.items():
+        if name not in sparse:
+            missing += 1
+            continue
+        worst = max(worst, float(measure_keys.np.max(measure_keys.np.linalg.norm(sparse[name] - pos, axis=1))))
+    return {"file": path, "keys": keys, "bytes": size, "worst_m": worst, "missing_nodes": missing}
 
 
 def table(results, bounds):
