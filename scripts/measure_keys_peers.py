@@ -167,7 +167,7 @@ def table(results, bounds):
                 return (f"{p['keys']} ({p['setting']})", str(p["bytes"])) if p else ("none within D", "")
 
             gt, gp = cell(r.get("gltf-transform")), cell(r.get("gltfpack"))
-            ratio = f"{o['keys'] / best[1]['keys']:.2f}" if best and "keys" in o else ""
+            ratio = f"{o['keys'] / best[1]['keys']:.2f}" if best and best[1]["keys"] and "keys" in o else ""
             if "keys" in o:
                 print(f"| {os.path.basename(r['take'])} | {r['dense_keys']} | {o['keys']} | {o['bytes']} | "
                       f"{o['worst'] * 1000:.3f} | {gt[0]} | {gt[1]} | {gp[0]} | {gp[1]} | {ratio} |")
