@@ -71,6 +71,7 @@ fn main() -> anyhow::Result<()> {
                         .filter(|e| start <= e.start && e.start < end)
                         .map(|e| e.id)
                         .collect(),
+                    motion: None,
                 });
             }
         }

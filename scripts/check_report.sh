@@ -54,3 +54,8 @@ pages+=("$(find "$out/batch" -name 'xia*.html' | head -1)")
 
 node scripts/check_svg.mjs "${svgs[@]}"
 node scripts/check_report.mjs "$out" "${pages[@]}"
+
+# The library's page: a library of the samples with report pages, its index in Chromium, a clip followed
+# into its take's report at the clip's frame (scripts/check_library_page.mjs).
+"$bin" library build samples -o "$out/library" --report --to glb 2> "$out/library.log" || { cat "$out/library.log"; exit 1; }
+node scripts/check_library_page.mjs "$out" "$out/library"

@@ -10,6 +10,7 @@ use crate::annotation::{
     SequenceAnnotation, Settings, VERSION,
 };
 use crate::bodies::{self, BodyKind, MarkerSet, RigidBody};
+use crate::library::summary::TakeSummary;
 use crate::segment::cost::{Constraints, Cost};
 use crate::segment::signal::{L2, Poly, Signal};
 use crate::segment::{self, Model, Request, Segmentation, Solver};
@@ -474,6 +475,84 @@ pub fn analyse_take(take: &Take, options: &Options) -> Result<(Annotation, Vec<T
         }
     }
     Ok((annotation, timings))
+}
+
+/// The library's summary of an analysed take ([`crate::library::summary`]): each body of the annotation
+/// mapped to the canonical humanoid (a joint by its skeleton's names, a marker body by its markers', a
+/// translation body of the root or the largest marker group as the pelvis's path), and where each body's
+/// far end is at each frame (a joint's children and end sites, a marker body's centroid).
+pub fn summarise(take: &Take, options: &Options, annotation: &Annotation, input: &str) -> TakeSummary {
+    use crate::library::humanoid::{self, Part, Segment};
+    let found = take_bodies(take, &options.bodies).bodies;
+    let joint_parts = take.skeleton.as_ref().map(|sk| {
+        let names: Vec<&str> = sk.joints.iter().map(|j| j.name.as_str()).collect();
+        humanoid::map_joints(&names)
+    });
+    let labels: Vec<&str> =
+        take.markers.as_ref().map(|m| m.labels.iter().map(String::as_str).collect()).unwrap_or_default();
+    let index: Vec<Option<usize>> =
+        annotation.bodies.iter().map(|a| found.iter().position(|(b, _)| b.name == a.name)).collect();
+    let parts: Vec<Option<Part>> = index
+        .iter()
+        .map(|i| {
+            let (b, _) = &found[(*i)?];
+            let own = match (b.joint, &joint_parts) {
+                (Some(j), Some(map)) => map.get(j).copied().flatten(),
+                _ => {
+                    let names: Vec<&str> = b.markers.iter().filter_map(|&m| labels.get(m).copied()).collect();
+                    humanoid::marker_body_part(&names)
+                }
+            };
+            match b.kind {
+                BodyKind::Rotation => own,
+                BodyKind::Translation => {
+                    // The pelvis's path: a skeleton root's translation, or the centroid path of a marker
+                    // group of the trunk; a lone marker's path (a point body) is no part's.
+                    let path = match (b.joint, take.skeleton.as_ref()) {
+                        (Some(j), Some(sk)) => sk.joints.get(j).is_some_and(|x| x.parent.is_none()),
+                        _ => {
+                            b.name.ends_with(" translation")
+                                && own.is_some_and(|p| {
+                                    matches!(p.segment, Segment::Pelvis | Segment::Spine | Segment::Chest)
+                                })
+                        }
+                    };
+                    path.then_some(Part { segment: Segment::PelvisPath, side: None })
+                }
+            }
+        })
+        .collect();
+    let in_order: Vec<(RigidBody, bodies::BodyTrajectories)> =
+        index.iter().filter_map(|i| i.map(|i| found[i].clone())).collect();
+    let (world, ids) = WorldPoints::new(take, &in_order);
+    // ids per annotation body (in_order drops bodies the annotation lacks, which none does)
+    let mut per_body: Vec<Vec<usize>> = Vec::with_capacity(index.len());
+    let mut k = 0;
+    for i in &index {
+        if i.is_some() {
+            let mut v = ids[k].clone();
+            if in_order[k].0.joint.is_some() && v.len() > 1 {
+                v.remove(0);
+            }
+            per_body.push(v);
+            k += 1;
+        } else {
+            per_body.push(Vec::new());
+        }
+    }
+    let end = |b: usize, f: usize| -> Option<[f64; 3]> {
+        let ids = per_body.get(b)?;
+        let mut s = [0.0; 3];
+        let mut n = 0;
+        for &p in ids {
+            if let Some(q) = world.at(p, f) {
+                s = [s[0] + q[0], s[1] + q[1], s[2] + q[2]];
+                n += 1;
+            }
+        }
+        (n > 0).then(|| s.map(|x| x / n as f64))
+    };
+    crate::library::summary::summarise(input, annotation, &parts, &end)
 }
 
 /// The time of frame `f` from the take's start, seconds (0 at a rate that is not positive).

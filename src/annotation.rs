@@ -203,6 +203,10 @@ pub struct ActivityAnnotation {
     /// The ids of the whole-body episodes that overlap it.
     #[serde(default)]
     pub episodes: Vec<u32>,
+    /// The library-wide motion it belongs to (exports of `mocapseg library build --to`, where `label` is
+    /// then the motion's name); absent in a take analysed alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<u32>,
 }
 
 /// An episode: a run of consecutive segments (or intervals). A body's episodes are cut by Voting Experts

@@ -412,12 +412,14 @@ fn auto_groups(
     let mut names: Vec<String> = Vec::new();
     groups
         .iter()
-        .enumerate()
-        .map(|(k, g)| {
+        .map(|g| {
+            // A group is named after what it holds: its canonical part where its markers' names say one
+            // (`left thigh`), else its markers (`M001+M002+M003+2`); a lone marker by its own name.
             let mut name = if g.len() == 1 {
                 marker_key(&markers.labels[usable[g[0]]]).to_ascii_lowercase()
             } else {
-                format!("group{}", k + 1)
+                let labels: Vec<&str> = g.iter().map(|&i| markers.labels[usable[i]].as_str()).collect();
+                crate::humanoid::marker_body_name(&labels)
             };
             if names.contains(&name) {
                 name = format!("{name} #{}", names.iter().filter(|n| n.starts_with(&name)).count() + 1);

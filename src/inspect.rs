@@ -34,6 +34,12 @@ pub struct Summary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub analog: Option<AnalogSummary>,
     pub warnings: Vec<String>,
+    /// Each joint (skeleton) or marker mapped to the canonical humanoid (`humanoid`): name → part key
+    /// (`upper_arm_l`); what maps to no part is in `unmapped`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub humanoid: Option<std::collections::BTreeMap<String, String>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unmapped: Option<Vec<String>>,
     /// The takes (animations) of a file that holds several (glTF), by name; the one read is the first,
     /// or `--take`'s. Filled by the caller (`read::takes`), not from the Take.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -61,6 +67,15 @@ pub struct AnalogSummary {
 /// Summarises a take.
 pub fn summarise(take: &Take) -> Summary {
     let s = &take.source;
+    // The canonical humanoid's names for the skeleton's joints, else the markers.
+    let map: Vec<(String, Option<crate::humanoid::Part>)> = match (&take.skeleton, &take.markers) {
+        (Some(sk), _) => {
+            let names: Vec<&str> = sk.joints.iter().map(|j| j.name.as_str()).collect();
+            names.iter().map(|n| n.to_string()).zip(crate::humanoid::map_joints(&names)).collect()
+        }
+        (None, Some(m)) => m.labels.iter().map(|l| (l.clone(), crate::humanoid::marker_part(l))).collect(),
+        _ => Vec::new(),
+    };
     let gaps = take.markers.as_ref().map(|m| {
         (0..m.count())
             .map(|k| {
@@ -111,6 +126,8 @@ pub fn summarise(take: &Take) -> Summary {
             samples: if a.labels.is_empty() { 0 } else { a.data.len() / a.labels.len() },
         }),
         warnings: take.warnings.clone(),
+        humanoid: Some(map.iter().filter_map(|(n, p)| p.map(|p| (n.clone(), p.key()))).collect()),
+        unmapped: Some(map.iter().filter(|(_, p)| p.is_none()).map(|(n, _)| n.clone()).collect()),
         takes: None,
     }
 }
@@ -165,6 +182,13 @@ pub fn render_text(s: &Summary) -> String {
     }
     if let Some(m) = &s.markers {
         let _ = writeln!(o, "  {} markers: {}", m.len(), m.join(", "));
+    }
+    if let Some(h) = s.humanoid.as_ref().filter(|h| !h.is_empty()) {
+        let pairs: Vec<String> = h.iter().map(|(n, p)| format!("{n} → {p}")).collect();
+        let _ = writeln!(o, "  humanoid map: {}", pairs.join(", "));
+    }
+    if let Some(u) = s.unmapped.as_ref().filter(|u| !u.is_empty()) {
+        let _ = writeln!(o, "  unmapped: {}", u.join(", "));
     }
     if let Some(g) = &s.gaps {
         let with: Vec<_> = g.iter().filter(|g| g.missing_frames > 0).collect();

@@ -165,6 +165,7 @@ fn the_page_carries_the_analysis_the_poses_and_the_curves() {
             end_time: end as f64 / take.frame_rate,
             label: format!("part <{id}>"),
             episodes: vec![],
+            motion: None,
         });
     }
     let svg = mocapseg::write::report::timeline_svg(&take, &annotation).unwrap();

@@ -451,7 +451,13 @@
   window.mocapseg = { annotation: A, seek, frame: () => current, data: D };
   if (bodyRows[0]) bodyRows[0].classList.add("selected");
   resize();
-  seek(0);
+  // A link into the take (the library page's clips: report.html#frame=N) opens it at that frame.
+  const atFrame = () => {
+    const m = /(?:^|[#&])frame=(\d+)/.exec(location.hash);
+    return m ? Math.min(+m[1], N - 1) : 0;
+  };
+  seek(atFrame());
+  window.addEventListener("hashchange", () => seek(atFrame()));
   if (scene) renderer.render(scene, camera);
   requestAnimationFrame(loop);
 })();

@@ -405,3 +405,29 @@ def test_dask_example_converts_each_shard_as_batch_does(tmp_path):
     assert sorted(os.path.relpath(p, out) for p in done) == made and made
     for rel in made:
         assert (out / rel).read_bytes() == (tmp_path / "batch" / rel).read_bytes(), rel
+
+
+def test_dask_library_example_merges_shards_into_the_library_of_one_build(tmp_path):
+    """python/examples/dask_library.py on Dask's LocalCluster (2 worker processes, 3 shards): each shard's
+    summaries merged give library.json equal to `mocapseg library build` over the same folder."""
+    import dask.distributed  # noqa: F401  scripts/requirements-dask.txt
+    import sys
+
+    example = os.path.join(ROOT, "python", "examples", "dask_library.py")
+    out = tmp_path / "dask-lib"
+    env = dict(os.environ, MOCAPSEG_BIN=CLI)
+    r = subprocess.run([sys.executable, example, SAMPLES, str(out), "--shards", "3", "--workers", "2"],
+                       capture_output=True, text=True, timeout=600, env=env)
+    assert r.returncode == 0, r.stderr[-2000:] + r.stdout[-2000:]
+    shards = [json.loads(ln) for ln in r.stdout.splitlines() if ln.startswith("{")]
+    assert [s["shard"] for s in shards] == ["1/3", "2/3", "3/3"]
+    n_samples = len([f for f in os.listdir(SAMPLES) if f.endswith((".bvh", ".c3d"))])
+    assert sum(s["takes"] for s in shards) == n_samples
+    code, _, err = cli("library", "build", SAMPLES, "-o", str(tmp_path / "single"))
+    assert code == 0, err
+    with open(out / "library.json") as f:
+        merged = json.load(f)
+    with open(tmp_path / "single" / "library.json") as f:
+        single = json.load(f)
+    assert merged == single
+    assert len(merged["takes"]) == n_samples and merged["motions"]

@@ -479,7 +479,7 @@ fn alive(pid: u32) -> bool {
 }
 
 /// Files below `path` with a capture extension, each with the folder argument it was found under.
-fn collect(root: &Path, path: &Path, out: &mut Vec<(PathBuf, PathBuf)>) -> std::io::Result<()> {
+pub(super) fn collect(root: &Path, path: &Path, out: &mut Vec<(PathBuf, PathBuf)>) -> std::io::Result<()> {
     if path.is_dir() {
         let mut entries: Vec<_> = std::fs::read_dir(path)?.collect::<Result<_, _>>()?;
         entries.sort_by_key(|e| e.path());

@@ -10,6 +10,7 @@ mod batch;
 mod convert;
 mod episodes;
 mod inspect;
+mod library;
 mod report;
 mod segment;
 pub mod values;
@@ -68,6 +69,107 @@ pub enum Command {
     ///
     /// Example: mocapseg report samples/xia_angry_13_000.bvh -o report.html --svg timeline.svg
     Report(ReportArgs),
+    /// One vocabulary of motions over a library of takes: `build` analyses every take and names the same
+    /// motion alike in every take; `query` finds the clips most like a clip of a file; `merge` builds the
+    /// vocabulary from shards' summaries.
+    ///
+    /// Example: mocapseg library build ../mocap-library -o lib --to glb
+    #[command(subcommand)]
+    Library(LibraryCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum LibraryCommand {
+    /// Analyse every take (files or folders, every input format), summarise each (DIR/summaries.jsonl)
+    /// and write the vocabulary (DIR/library.json, schemas/library.schema.json) and its page
+    /// (DIR/index.html). A take that fails joins as `failed`; exit 1 then.
+    ///
+    /// Example: mocapseg library build ../shared/data/bvh -o lib --names names.tsv
+    Build(LibraryBuildArgs),
+    /// The library's clips most like a clip of a file (analysed with the same defaults), with scores.
+    ///
+    /// Example: mocapseg library query lib --like take.bvh:120-480
+    Query(LibraryQueryArgs),
+    /// Build the vocabulary from the summaries of several library folders (shards of one build).
+    ///
+    /// Example: mocapseg library merge shard1 shard2 -o lib
+    Merge(LibraryMergeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct LibraryBuildArgs {
+    /// Files or folders (searched recursively for every capture format).
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// The library's folder.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Worker threads (at least 1; default: every core).
+    #[arg(long, value_parser = at_least_1, allow_negative_numbers = true)]
+    pub jobs: Option<usize>,
+    /// Also export each take (as `convert --episodes` does) into DIR/takes/, its clips named after their
+    /// motions.
+    #[arg(long, value_parser = ["glb", "gltf", "usda"])]
+    pub to: Option<String>,
+    /// Also write each take's report page into DIR/reports/ (the index links each clip to it).
+    #[arg(long)]
+    pub report: bool,
+    /// An existing library whose motions the new takes join (its takes are not analysed again; ids stay).
+    #[arg(long, value_name = "DIR")]
+    pub base: Option<PathBuf>,
+    /// Names for motions, one a line: NAME<TAB>INPUT[:START-END] (an exemplar clip, frames 0-based,
+    /// half-open): the motion of that clip takes the name, in this build and any rebuild.
+    #[arg(long, value_name = "FILE")]
+    pub names: Option<PathBuf>,
+    /// Analyse only shard I of N (1-based) of the sorted file list; `auto` as in `batch`.
+    #[arg(long, value_name = "I/N|auto", value_parser = shard)]
+    pub shard: Option<values::Shard>,
+    /// With `--shard auto`: the number of array tasks, where the scheduler does not say it.
+    #[arg(long, value_name = "N", value_parser = at_least_1, allow_negative_numbers = true)]
+    pub shard_count: Option<usize>,
+    /// How far (in the descriptor's scaled units) a clip may lie from a motion's centre and still join it:
+    /// smaller makes more, finer motions (a positive number; default 0.8). Kept in library.json for --base.
+    #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
+    pub motion_distance: Option<f64>,
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+    #[command(flatten)]
+    pub read: InputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct LibraryQueryArgs {
+    /// The library's folder.
+    pub library: PathBuf,
+    /// The example: a capture file, optionally with a frame range FILE:START-END (0-based, half-open).
+    #[arg(long, value_name = "FILE[:START-END]")]
+    pub like: String,
+    /// How many clips to print.
+    #[arg(long, default_value_t = 10, value_parser = at_least_1)]
+    pub top: usize,
+    /// Print JSON: {"like", "clips": [{input, start, end, motion, name, score}]}.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+    #[command(flatten)]
+    pub read: InputArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct LibraryMergeArgs {
+    /// Library folders (each with its summaries.jsonl).
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// The merged library's folder.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Names for motions, as for `library build`.
+    #[arg(long, value_name = "FILE")]
+    pub names: Option<PathBuf>,
+    /// As for `library build`.
+    #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
+    pub motion_distance: Option<f64>,
 }
 
 #[derive(Debug, Args)]
@@ -384,6 +486,9 @@ pub fn run() -> ExitCode {
         Command::Batch(a) => batch::run(&a),
         Command::Episodes(a) => episodes::run(&a),
         Command::Report(a) => report::run(&a),
+        Command::Library(LibraryCommand::Build(a)) => library::build(&a),
+        Command::Library(LibraryCommand::Query(a)) => library::query(&a),
+        Command::Library(LibraryCommand::Merge(a)) => library::merge(&a),
     };
     match result {
         Ok(code) => code,

@@ -447,6 +447,7 @@ pub fn activities(
             end_time: seconds(end),
             label: label(&f.speeds, &occurrences(id), start, end, rate),
             episodes: overlapping_episodes(episodes, start, end),
+            motion: None,
         })
         .collect()
 }

@@ -435,14 +435,21 @@ impl GltfDocument {
 
         // Activity clips.
         for a in whole.map(|w| w.activities.as_slice()).unwrap_or(&[]) {
-            let base = format!("{}:{}", a.id, a.label);
+            // A library's export names the clip after its motion (`label` is the motion's name).
+            let base = match a.motion {
+                Some(_) => a.label.clone(),
+                None => format!("{}:{}", a.id, a.label),
+            };
             let name = unique(&mut taken, &base);
             let index = self.add_clip(&name, a.start, a.end)?;
-            let clip = value!({
+            let mut clip = value!({
                 "kind": "activity", "id": a.id, "label": a.label, "episodes": a.episodes,
                 "start_frame": a.start, "end_frame": a.end,
                 "start_time": a.start as f64 / rate, "end_time": a.end as f64 / rate,
             });
+            if let (Some(m), Some(o)) = (a.motion, clip.as_object_mut()) {
+                o.insert("motion".into(), value!(m));
+            }
             self.root.animations[index].extras = extras(value!({ "mocapseg": { "clip": clip } }));
             mark(&base, "activity", a.start as f64 / rate);
         }
@@ -1908,6 +1915,7 @@ mod tests {
                     end_time: frames as f64 / 30.0,
                     label: "walk".into(),
                     episodes: vec![3, 4],
+                    motion: None,
                 }],
             }),
             warnings: Vec::new(),

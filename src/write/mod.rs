@@ -12,6 +12,7 @@ use crate::{Error, Result};
 pub mod bvh;
 pub mod c3d;
 pub mod gltf;
+pub mod library_page;
 pub mod report;
 pub mod trc;
 pub mod usd;

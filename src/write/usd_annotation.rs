@@ -543,6 +543,7 @@ mod tests {
             end_time: end as f64 / 50.0,
             label: format!("activity {id}"),
             episodes: vec![],
+            motion: None,
         }
     }
 

@@ -153,6 +153,7 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
                     .filter(|e| w[0] <= e.start && e.start < w[1])
                     .map(|e| e.id)
                     .collect(),
+                motion: None,
             });
         }
     }
