@@ -554,15 +554,16 @@ impl<'a> WorldPoints<'a> {
     }
 }
 
-/// The error–K curve of every body an annotation of this take has (by name), up to the K that `kmax`
-/// gives for the body's annotation ([`segment::error_curve`]), with the body's own model as
-/// [`analyse_take`] picks it. One K-link pass per body, bodies in parallel, in the annotation's order. For
-/// the report page, which shows how the error falls with K and where the chosen K sits.
+/// The error–K curve of every body an annotation of this take has (by name), for the Ks that `ks` gives
+/// for the body's annotation (exact from its start where affordable, up to its end;
+/// [`segment::error_curve`]), with the body's own model as [`analyse_take`] picks it, never above the
+/// error of the body's annotated segmentation. Bodies in parallel, in the annotation's order. For the
+/// report page, which shows how the error falls with K and where the chosen K sits.
 pub fn error_curves(
     take: &Take,
     options: &Options,
     annotation: &Annotation,
-    kmax: impl Fn(&BodyAnnotation) -> usize + Sync,
+    ks: impl Fn(&BodyAnnotation) -> std::ops::RangeInclusive<usize> + Sync,
 ) -> Result<Vec<segment::ErrorCurve>> {
     use rayon::prelude::*;
     let rotation_model = match options.model {
@@ -577,12 +578,14 @@ pub fn error_curves(
         .par_iter()
         .filter_map(|a| bodies.iter().find(|(b, _)| b.name == a.name).map(|bt| (a, bt)))
         .map(|(a, (b, t))| {
-            let kmax = kmax(a).min(take.frames / request.constraints.min().max(1)).max(1);
+            let ks = ks(a);
+            let kmax = (*ks.end()).min(take.frames / request.constraints.min().max(1)).max(1);
             let model = match b.kind {
                 BodyKind::Rotation => rotation_model,
                 BodyKind::Translation => Model::Translation,
             };
-            segment::error_curve(b, t, model, kmax, request.constraints).map_err(|e| {
+            let chosen: Vec<usize> = a.segments.iter().map(|g| g.start).collect();
+            segment::error_curve(b, t, model, *ks.start()..=kmax, &chosen, request.constraints).map_err(|e| {
                 Error::Invalid(format!("{}: body {}: error curve: {e}", take.source.file_name, b.name))
             })
         })

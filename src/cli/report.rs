@@ -12,12 +12,14 @@ use mocapseg::write::report::{self, IndexEntry};
 
 use super::{AnalysisArgs, ReportArgs, print_warnings};
 
-/// The largest K of the error–K curve of a body segmented into K segments: twice K and at least K + 10,
-/// so that the curve shows the knee and what more segments would buy. (The pass's cost is in its edges,
-/// which a larger K does not add to: measured on cmu_01_01_mb, Kmax from K + 10 to 3K costs the same.)
-pub fn curve_kmax(b: &mocapseg::annotation::BodyAnnotation) -> usize {
+/// The Ks of the error–K curve of a body segmented into K segments: up to twice K and at least K + 10,
+/// so that the curve shows the knee and what more segments would buy (the grid pass's cost is in its
+/// edges, which a larger K does not add to: measured on cmu_01_01_mb, Kmax from K + 10 to 3K costs the
+/// same); exact from K/2 up where affordable, so that the chosen K and its neighbourhood are the true
+/// OPT(K), which the chosen segmentation's error can never be below.
+pub fn curve_ks(b: &mocapseg::annotation::BodyAnnotation) -> std::ops::RangeInclusive<usize> {
     let k = b.segments.len().max(1);
-    (2 * k).max(k + 10)
+    k.div_ceil(2)..=(2 * k).max(k + 10)
 }
 
 pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
@@ -70,7 +72,7 @@ fn make(take: &mocapseg::Take, options: &Options) -> anyhow::Result<Made> {
     let (annotation, _) = analysis::analyse_take(take, options)?;
     let analysis_seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let curves = analysis::error_curves(take, options, &annotation, curve_kmax)?;
+    let curves = analysis::error_curves(take, options, &annotation, curve_ks)?;
     let curve_seconds = t1.elapsed().as_secs_f64();
     let html = report::html(take, &annotation, &curves)?;
     Ok(Made { annotation, html, analysis_seconds, curve_seconds })

@@ -175,92 +175,177 @@ pub fn segment_body(
     }
 }
 
-/// The error–K curve of one body: OPT(K), the least total error with exactly K segments, for K = 1..=kmax,
-/// from one unpruned K-link pass ([`solve::k_link_table`]: the pruned pass of [`solve::segments_k`] is
-/// exact only below OPT(kmax)'s bound, which leaves the small K unknown). On a long take the key frames
-/// are restricted to every `stride`-th frame (the errors still cover every frame), so that the pass
-/// stays cheap: each entry is then the least error over those segmentations, an upper bound on the exact
-/// OPT(K) that meets it at `stride` 1.
+/// The error–K curve of one body: OPT(K), the least total error with exactly K segments, for K = 1..=kmax.
+///
+/// Where the exact K-link pass over every frame is affordable ([`EXACT_CURVE_WORK`]), the entries from
+/// the smallest K wanted exact up are exact ([`solve::k_link_table_upto`], pruned by an upper bound `U`
+/// on that K's OPT: OPT is non-increasing in K, so every edge of those paths costs at most `U`), and so
+/// is any smaller K whose OPT comes out at most `U`. Every other entry is an upper bound: the least
+/// error over the segmentations whose key frames are candidates (every `stride`-th frame, at most
+/// [`CURVE_BOUNDARIES`] of them, and the chosen segmentation's own key frames, so that the chosen
+/// segmentation is one of them and its error is never below the curve; the errors still cover every
+/// frame). `exact[K-1]` says which is which.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ErrorCurve {
     pub body: String,
     /// OPT(K) for K = 1..=kmax (index K-1), metres² (sum of squared errors); infinite where no K-segmentation
-    /// meets the length constraints.
+    /// meets the length constraints (or, for an upper bound, none on the candidate key frames does).
     pub opt: Vec<f64>,
-    /// Key frames on every `stride`-th frame (and the last); 1: every frame, the exact OPT(K).
+    /// The candidate key frames' grid step; 1: every frame, every entry exact.
     pub stride: usize,
+    /// Per K: `opt[K-1]` is the exact OPT(K), not an upper bound.
+    #[serde(default)]
+    pub exact: Vec<bool>,
 }
 
-/// Candidate key frames of an error–K curve: at most this many per body (the stride is the take's
-/// frames over this, rounded up).
+/// Candidate key frames of an error–K curve's upper bound on a grid: at most this many per body (the
+/// stride is the take's frames over this, rounded up), besides the chosen segmentation's.
 pub const CURVE_BOUNDARIES: usize = 256;
 
-/// A cost whose boundary `i` is frame `min(i·stride, n)`: the same errors over the same frames, with the
-/// key frames restricted to a grid.
-struct Strided<C> {
-    inner: C,
-    stride: usize,
+/// Most work the exact error–K pass may take per body, in min-plus steps (K × the edges that the bound
+/// leaves, counted first in O(N) bound evaluations): about 0.2 s. On cmu_14_14 (4653 frames) and
+/// cmu_01_01 (2752) a body's exact pass would take 10⁸ to 2·10⁹ (the newton bound prunes little on a
+/// quiet joint), 40 s for the take's curves where the grid takes 0.3 s; on the samples' short takes it fits.
+pub const EXACT_CURVE_WORK: usize = 1 << 26;
+
+/// A cost whose boundary `i` is frame `keys[i]`: the same errors over the same frames, with the key frames
+/// restricted to the candidates. The length constraints hold in frames: an edge outside them is infinite.
+struct Keyed<'a, C> {
+    inner: &'a C,
+    keys: Vec<usize>,
+    cons: Constraints,
 }
 
-impl<C: Cost> Strided<C> {
+impl<'a, C: Cost> Keyed<'a, C> {
+    /// Candidates every `stride`-th frame, the last frame, and `also` (frames of `0..=len`).
+    fn new(inner: &'a C, stride: usize, also: &[usize], cons: Constraints) -> Self {
+        let n = inner.len();
+        let mut keys: Vec<usize> = (0..n).step_by(stride.max(1)).collect();
+        keys.push(n);
+        keys.extend(also.iter().copied().filter(|&f| f <= n));
+        keys.sort_unstable();
+        keys.dedup();
+        Keyed { inner, keys, cons }
+    }
+
     #[inline]
-    fn frame(&self, i: usize) -> usize {
-        (i * self.stride).min(self.inner.len())
+    fn edge(&self, a: usize, b: usize) -> Option<(usize, usize)> {
+        let (fa, fb) = (self.keys[a], self.keys[b]);
+        let d = fb - fa;
+        (d >= self.cons.min() && d <= self.cons.max(self.inner.len())).then_some((fa, fb))
     }
 }
 
-impl<C: Cost> Cost for Strided<C> {
+impl<C: Cost> Cost for Keyed<'_, C> {
     fn len(&self) -> usize {
-        self.inner.len().div_ceil(self.stride)
+        self.keys.len() - 1
     }
     fn error(&self, a: usize, b: usize) -> f64 {
-        self.inner.error(self.frame(a), self.frame(b))
+        self.edge(a, b).map_or(f64::INFINITY, |(fa, fb)| self.inner.error(fa, fb))
     }
     fn error_linf(&self, a: usize, b: usize) -> f64 {
-        self.inner.error_linf(self.frame(a), self.frame(b))
+        self.edge(a, b).map_or(f64::INFINITY, |(fa, fb)| self.inner.error_linf(fa, fb))
     }
     fn is_zero(&self) -> bool {
-        self.inner.is_zero()
+        self.inner.is_zero() && self.cons == Constraints::default()
     }
     fn params(&self, a: usize, b: usize) -> Vec<f64> {
-        self.inner.params(self.frame(a), self.frame(b))
+        self.inner.params(self.keys[a], self.keys[b])
     }
     fn name(&self) -> String {
         self.inner.name()
     }
 }
 
-/// The error–K curve of one body up to `kmax` (see [`ErrorCurve`]): the model is prepared once, and one
-/// K-link pass over at most [`CURVE_BOUNDARIES`] candidate key frames fills every OPT(K).
+/// The error–K curve of one body for the Ks `ks` (see [`ErrorCurve`]): up to `ks.end()`, exact from
+/// `ks.start()` up where that is affordable, and never above the error of the segmentation whose key
+/// frames are `chosen` (its segments' starts; any frames of `0..=N`). The model is prepared once.
 pub fn error_curve(
     body: &RigidBody,
     traj: &BodyTrajectories,
     model: Model,
-    kmax: usize,
+    ks: std::ops::RangeInclusive<usize>,
+    chosen: &[usize],
     constraints: Constraints,
 ) -> Result<ErrorCurve> {
-    fn run<C: Cost>(inner: C, name: &str, kmax: usize, cons: Constraints) -> Result<ErrorCurve> {
-        let stride = inner.len().div_ceil(CURVE_BOUNDARIES).max(1);
-        let cost = Strided { inner, stride };
-        let cons = Constraints::new(
-            constraints_frames(cons.min(), stride, true),
-            cons.max_len.map(|m| constraints_frames(m, stride, false).max(1)),
-        );
-        let kmax = kmax.clamp(1, cost.len().max(1));
-        let table = solve::k_link_table(&cost, kmax, cons)?;
-        Ok(ErrorCurve { body: name.to_string(), opt: table.opts(), stride })
-    }
     match model {
-        Model::Linear => run(linear::Linear::new(traj), &body.name, kmax, constraints),
-        Model::Newton => run(newton::Newton::new(traj), &body.name, kmax, constraints),
-        Model::NewtonDirect => run(newton::NewtonDirect::new(traj), &body.name, kmax, constraints),
-        Model::Translation => run(translation::Translation::new(traj), &body.name, kmax, constraints),
+        Model::Linear => {
+            curve_of(linear::Linear::new(traj), &body.name, &ks, chosen, constraints, EXACT_CURVE_WORK)
+        }
+        Model::Newton => {
+            curve_of(newton::Newton::new(traj), &body.name, &ks, chosen, constraints, EXACT_CURVE_WORK)
+        }
+        Model::NewtonDirect => {
+            curve_of(newton::NewtonDirect::new(traj), &body.name, &ks, chosen, constraints, EXACT_CURVE_WORK)
+        }
+        Model::Translation => curve_of(
+            translation::Translation::new(traj),
+            &body.name,
+            &ks,
+            chosen,
+            constraints,
+            EXACT_CURVE_WORK,
+        ),
     }
 }
 
-/// A length in frames as a number of grid steps: rounded up for a minimum, down for a maximum.
-fn constraints_frames(frames: usize, stride: usize, up: bool) -> usize {
-    if up { frames.div_ceil(stride) } else { frames / stride }
+/// [`error_curve`] for a prepared cost, the exact pass taken when its work is at most `budget`.
+fn curve_of<C: Cost>(
+    inner: C,
+    name: &str,
+    ks: &std::ops::RangeInclusive<usize>,
+    chosen: &[usize],
+    cons: Constraints,
+    budget: usize,
+) -> Result<ErrorCurve> {
+    let n = inner.len();
+    let stride = n.div_ceil(CURVE_BOUNDARIES).max(1);
+    let kmax = (*ks.end()).clamp(1, n.max(1));
+    if stride == 1 {
+        let opt = solve::k_link_table(&inner, kmax, cons)?.opts();
+        return Ok(ErrorCurve { body: name.to_string(), exact: vec![true; opt.len()], opt, stride });
+    }
+    let keyed = Keyed::new(&inner, stride, chosen, cons);
+    // the key frames carry the length constraints themselves (infinite edges)
+    let upper = solve::k_link_table(&keyed, kmax.min(keyed.len()), Constraints::default())?.opts();
+    let mut opt: Vec<f64> = (0..kmax).map(|k| upper.get(k).copied().unwrap_or(f64::INFINITY)).collect();
+    let mut exact = vec![false; kmax];
+    // the first K wanted exact that the candidates can segment into (a smaller K may be infeasible)
+    let from = ((*ks.start()).clamp(1, upper.len())..=upper.len()).find(|&k| upper[k - 1].is_finite());
+    if let Some(from) = from
+        && let bound = upper[from - 1]
+        && exact_work(&inner, kmax, cons, bound) <= budget
+    {
+        let table = solve::k_link_table_upto(&inner, kmax, cons, bound)?;
+        for (k, v) in table.opts().into_iter().enumerate() {
+            // from `from` up exact everywhere (infinite only where nothing is feasible); below,
+            // wherever it came out within the bound
+            if k + 1 >= from || v <= bound {
+                opt[k] = v;
+                exact[k] = true;
+            }
+        }
+    }
+    Ok(ErrorCurve { body: name.to_string(), opt, stride, exact })
+}
+
+/// The min-plus steps of the exact K-link pass up to `kmax` pruned by `bound`: `kmax` times the edges
+/// within the length constraints that the model's [`Cost::lower_bound`] does not put above `bound` (all of
+/// them without a bound), counted with a frontier that only moves forward.
+fn exact_work<C: Cost>(cost: &C, kmax: usize, cons: Constraints, bound: f64) -> usize {
+    let n = cost.len();
+    let (minl, maxl) = (cons.min(), cons.max(n));
+    let mut p = 0usize;
+    let mut edges = 0usize;
+    for b in minl..=n {
+        let (lo, hi) = (b.saturating_sub(maxl), b - minl);
+        p = p.max(lo);
+        while p <= hi && cost.lower_bound(p, b).is_some_and(|(g, _)| g > bound) {
+            p += 1;
+        }
+        edges += (hi + 1).saturating_sub(p);
+    }
+    kmax.saturating_mul(edges)
 }
 
 /// What [`segment_body_checked`] found: a segmentation, or that the requested bound cannot be met.

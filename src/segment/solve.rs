@@ -225,6 +225,19 @@ pub fn k_link_table<C: Cost + ?Sized>(cost: &C, kmax: usize, cons: Constraints) 
     k_link_table_within(cost, kmax, cons, None)
 }
 
+/// The K-link table for k = 1..=kmax, skipping every edge whose cost provably exceeds `within`: every
+/// entry at most `within` is the exact OPT(k) (no edge of such a path costs more than the path); an entry
+/// above it may be larger than OPT(k), or infinite. With a model that has a [`Cost::lower_bound`] the
+/// skipped edges are never evaluated, which is what makes a long take's exact error–K curve affordable.
+pub fn k_link_table_upto<C: Cost + ?Sized>(
+    cost: &C,
+    kmax: usize,
+    cons: Constraints,
+    within: f64,
+) -> Result<KLinkTable> {
+    k_link_table_within(cost, kmax, cons, Some(within))
+}
+
 /// The first start boundary, for each end boundary `b`, whose edge may cost at most a threshold `t`, by
 /// the model's [`Cost::lower_bound`]: the bound never decreases as a segment grows, so an edge `[a, b)`
 /// found above `t` stays above it for every `b' >= b` and every start before `a`. The frontier only moves

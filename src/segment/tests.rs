@@ -781,6 +781,50 @@ fn newton_cut_columns_keep_every_edge_within_the_cut() {
     assert!(exact > 1000 && cut > 1000, "exact {exact}, cut short {cut}");
 }
 
+/// The error–K curve on a take longer than the grid: with the exact pass out of budget every entry is
+/// an upper bound on the exact OPT(K), and never above the chosen segmentation's error, whose key frames
+/// are off the grid (odd frames, stride 2); with it in budget every K from the first wanted exact up is
+/// the exact OPT(K), and so is any other entry it marks exact. With and without length constraints.
+#[test]
+fn error_curve_is_exact_where_it_says_and_never_above_the_chosen_segmentation() {
+    let mut rng = Rng::new(2025);
+    let n = 300;
+    let steps = [37, 101, 151, 203, 251];
+    let data: Vec<f64> = (0..n * 2)
+        .map(|i| steps.iter().filter(|&&s| i / 2 >= s).count() as f64 + 0.05 * rng.normal())
+        .collect();
+    let s = Signal::new(n, 2, data).unwrap();
+    let cost = L2::new(&s);
+    let chosen = [0, 37, 101, 151, 203, 251];
+    let chosen_error: f64 =
+        chosen.windows(2).map(|w| cost.error(w[0], w[1])).sum::<f64>() + cost.error(251, n);
+    for cons in [Constraints::new(1, None), Constraints::new(5, Some(120))] {
+        let exact = solve::k_link_table(&cost, 12, cons).unwrap().opts();
+        let bound = super::curve_of(&cost, "x", &(3..=12), &chosen, cons, 0).unwrap();
+        assert_eq!(bound.stride, 2);
+        assert!(bound.exact.iter().all(|&e| !e), "{cons:?}: out of budget, nothing is exact");
+        assert!(
+            bound.opt[5] <= chosen_error * (1.0 + 1e-12),
+            "{cons:?}: {} above the chosen {chosen_error}",
+            bound.opt[5]
+        );
+        for k in 0..12 {
+            assert!(bound.opt[k] >= exact[k] * (1.0 - 1e-12), "{cons:?} K={}: below the exact OPT", k + 1);
+        }
+        let grid = super::curve_of(&cost, "x", &(3..=12), &[], cons, 0).unwrap();
+        assert!(grid.opt[5] > chosen_error * 1.5, "{cons:?}: the grid alone finds the steps");
+        let full = super::curve_of(&cost, "x", &(3..=12), &chosen, cons, usize::MAX).unwrap();
+        for k in 0..12 {
+            assert!(full.exact[k] || k < 2, "{cons:?} K={}: not exact", k + 1);
+            if full.exact[k] {
+                assert!((full.opt[k] - exact[k]).abs() <= 1e-12 * (1.0 + exact[k]), "{cons:?} K={}", k + 1);
+            } else {
+                assert_eq!(full.opt[k], bound.opt[k]);
+            }
+        }
+    }
+}
+
 /// The error–K curve's grid: with stride 1 it is the exact table; with a stride, every entry is the cost of
 /// a real segmentation whose key frames are on the grid (brute force over the grid), hence at least the
 /// exact OPT(K).
@@ -794,10 +838,10 @@ fn strided_curve_is_the_grid_optimum_and_bounds_the_exact_one() {
         let cost = L2::new(&s);
         let cons = Constraints::new(1, None);
         let exact = solve::k_link_table(&cost, 6, cons).unwrap().opts();
-        let same = super::Strided { inner: &cost, stride: 1 };
+        let same = super::Keyed::new(&cost, 1, &[], cons);
         assert_eq!(solve::k_link_table(&same, 6, cons).unwrap().opts(), exact, "#{trial}");
         let stride = 2 + trial % 3;
-        let grid = super::Strided { inner: &cost, stride };
+        let grid = super::Keyed::new(&cost, stride, &[], cons);
         let opts = solve::k_link_table(&grid, 6, cons).unwrap().opts();
         // brute force over the grid's key frames: frames i·stride (and n)
         let m = grid.len();
