@@ -4,7 +4,9 @@
 #     packages make of assets/report/three-entry.mjs (npm run build:report-three);
 #   - `mocapseg report` on a BVH and a C3D sample (and `batch --report` on samples/), then Debian's
 #     Chromium (headless, software WebGL) opens each page (scripts/check_report.mjs): no console error,
-#     no network request, WebGL canvas not blank, box counts, seek, click; screenshots in out/report-test;
+#     no network request, WebGL canvas not blank, box counts, seek, click, the subject framed and
+#     followed, warnings folded, the gaps panel never empty, the error–K curve never above the chosen
+#     K's error where it claims to be exact; screenshots in out/report-test;
 #   - each --svg timeline rendered by rsvg-convert (librsvg) and the PNG checked (scripts/check_svg.mjs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,12 +38,14 @@ done
 # the activity row, with activities put into a page's annotation (no analysis fills them yet)
 node scripts/report_with_activities.mjs "$out/pymo_AV_8Walk_Meredith_HVHA_Rep1.html" "$out/with-activities.html"
 pages+=("$out/with-activities.html")
-# a long real take too, where ../shared is there (2752 frames, 31 bodies)
-if [ -f ../shared/data/bvh/cmu_01_01_mb.bvh ]; then
-  "$bin" report ../shared/data/bvh/cmu_01_01_mb.bvh -o "$out/cmu_01_01_mb.html" 2> "$out/cmu_01_01_mb.log" \
-    || { cat "$out/cmu_01_01_mb.log"; exit 1; }
-  pages+=("$out/cmu_01_01_mb.html")
-fi
+# long real takes too, where ../shared is there: cmu_01_01 (2752 frames, 28 bodies, a subject that
+# walks across the room) and cmu_14_14 (4653 frames, 24 bodies, whose error–K curves are upper bounds)
+for name in cmu_01_01_mb cmu_14_14_exercise; do
+  [ -f "../shared/data/bvh/$name.bvh" ] || continue
+  "$bin" report "../shared/data/bvh/$name.bvh" -o "$out/$name.html" 2> "$out/$name.log" \
+    || { cat "$out/$name.log"; exit 1; }
+  pages+=("$out/$name.html")
+done
 batch_in=(samples/xia_angry_13_000.bvh samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh samples/c3dorg-s03_gait-pig.c3d)
 "$bin" batch "${batch_in[@]}" -o "$out/batch" --to glb --report 2> "$out/batch.log" || { cat "$out/batch.log"; exit 1; }
 n=$(find "$out/batch" -name '*.html' ! -name index.html | wc -l)

@@ -106,6 +106,9 @@ fn the_page_carries_the_analysis_the_poses_and_the_curves() {
     for (b, c) in bodies.iter().zip(curves) {
         assert_eq!(c["body"], b["name"]);
         assert_eq!(c["stride"], 1);
+        let exact = c["exact"].as_array().unwrap();
+        assert_eq!(exact.len(), c["opt"].as_array().unwrap().len());
+        assert!(exact.iter().all(|e| e == true), "{}: stride 1, and not every K exact", b["name"]);
         let segs = b["segments"].as_array().unwrap();
         let k = segs.len();
         let opt: Vec<f64> =
@@ -182,6 +185,16 @@ fn a_c3d_page_has_markers_gaps_and_events() {
     let data = page_data(&std::fs::read_to_string(&page).unwrap());
     assert_eq!(data["pose"]["kind"], "markers");
     assert_eq!(data["pose"]["step"], 2, "50 Hz is shown at 25 poses a second");
+    // the 3-D view draws the markers, not the model outputs (angles, forces, moments, powers), which are
+    // not places and would sit at the origin, far from the walking subject
+    let drawn: Vec<&str> =
+        data["pose"]["names"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert_eq!(drawn.len(), 77 - 28, "{drawn:?}");
+    assert!(
+        drawn.iter().all(|n| !["Angles", "Force", "Moment", "Power"].iter().any(|s| n.ends_with(s))),
+        "{drawn:?}"
+    );
+    assert!(drawn.contains(&"A22:LASI") && drawn.contains(&"A22:RTOE"));
     let gaps = &data["gaps"];
     let labels = gaps["labels"].as_array().unwrap();
     assert_eq!(labels.len(), 77);

@@ -1,7 +1,7 @@
 // mocapseg report page: plays the take (three.js), draws the timeline and the plots from the JSON the
 // writer inlined (src/write/report.rs), and keeps one cursor for all of them.
 // DOM contract: .seg / .episode / .activity / .contact boxes with data-body, data-start, data-end (0-based frames,
-// half-open); window.mocapseg = {annotation, seek(frame), frame()}.
+// half-open); window.mocapseg = {annotation, seek(frame), frame(), data, select(body), camera()}.
 (function () {
   "use strict";
   const D = JSON.parse(document.getElementById("mocapseg-data").textContent);
@@ -46,7 +46,7 @@
   const kCanvas = el("canvas", { height: "170" }, kPanel);
   const kNote = el("div", { class: "note" }, kPanel);
   const gPanel = el("div", { class: "panel", id: "gaps" }, side);
-  el("h2", {}, gPanel, "Gaps per marker");
+  const gTitle = el("h2", {}, gPanel, "Gaps per marker");
   const gCanvas = el("canvas", { height: "150" }, gPanel);
   const gNote = el("div", { class: "note" }, gPanel);
 
@@ -58,11 +58,31 @@
     if (s === 1) o.selected = true;
   }
   const scrub = el("input", { id: "scrub", type: "range", min: "0", max: String(N - 1), step: "1", value: "0" }, controls);
+  const followLabel = el("label", { class: "follow", title: "keep the subject in view as it moves" }, controls);
+  const followBox = el("input", { id: "follow", type: "checkbox" }, followLabel);
+  followBox.checked = true;
+  followLabel.appendChild(document.createTextNode(" follow"));
+  const frameBtn = el("button", { id: "frame", type: "button", title: "put the camera back on the subject" }, controls, "Frame");
   const clock = el("span", { class: "clock" }, controls);
 
+  // Warnings of one kind fold into one line, with their count; the bodies (or the messages) on demand.
   if ((A.warnings || []).length) {
     const w = el("div", { id: "warnings" }, body);
-    for (const x of A.warnings) el("div", {}, w, `warning: ${x.message}`);
+    const kinds = new Map();
+    for (const x of A.warnings) {
+      if (!kinds.has(x.kind)) kinds.set(x.kind, []);
+      kinds.get(x.kind).push(x);
+    }
+    for (const [kind, list] of kinds) {
+      if (list.length === 1) { el("div", { class: "warning", "data-kind": kind }, w, `warning: ${list[0].message}`); continue; }
+      // "body X: not segmented: …" without its body, when that leaves the same words for all
+      const rest = list.map((x) => (x.body && x.message.startsWith(`body ${x.body}: `) ? x.message.slice(x.body.length + 7) : null));
+      const same = rest.every((r) => r !== null && r === rest[0]);
+      const d = el("details", { class: "warning", "data-kind": kind, "data-count": String(list.length) }, w);
+      el("summary", {}, d, same ? `warning: ${list.length} bodies ${rest[0]}` : `warning: ${list.length} × ${kind}: ${list[0].message} …`);
+      if (same) el("div", { class: "names" }, d, list.map((x) => x.body).join(", "));
+      else for (const x of list) el("div", { class: "names" }, d, x.message);
+    }
   }
 
   // ---- timeline
@@ -187,13 +207,53 @@
     const v = q.getInt16(((pf * npts + i) * 3 + c) * 2, true);
     return v === MISSING ? NaN : P.centre[c] + v * P.scale;
   };
+  // The subject: per pose frame, the box of its seen points; its size, the 90th percentile of the
+  // boxes' largest side (a stray point in a few frames does not shrink the view); and a track of the
+  // boxes' centres, smoothed over about a second, that the camera follows.
   const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
-  for (let pf = 0; pf < P.frames; pf++) for (let i = 0; i < npts; i++) for (let c = 0; c < 3; c++) {
-    const v = coord(pf, i, c);
-    if (v < lo[c]) lo[c] = v;
-    if (v > hi[c]) hi[c] = v;
+  const boxCentre = [], sides = [];
+  for (let pf = 0; pf < P.frames; pf++) {
+    const l = [Infinity, Infinity, Infinity], h = [-Infinity, -Infinity, -Infinity];
+    for (let i = 0; i < npts; i++) for (let c = 0; c < 3; c++) {
+      const v = coord(pf, i, c);
+      if (v < l[c]) l[c] = v;
+      if (v > h[c]) h[c] = v;
+    }
+    for (let c = 0; c < 3; c++) { lo[c] = Math.min(lo[c], l[c]); hi[c] = Math.max(hi[c], h[c]); }
+    if (isFinite(l[0])) { boxCentre.push([(l[0] + h[0]) / 2, (l[1] + h[1]) / 2, (l[2] + h[2]) / 2]); sides.push(Math.max(h[0] - l[0], h[1] - l[1], h[2] - l[2])); }
+    else boxCentre.push(null);
   }
-  let renderer = null, scene, camera, orbit, pointsGeo, linesGeo;
+  sides.sort((a, b) => a - b);
+  const subjectSize = Math.max(sides.length ? sides[Math.min(sides.length - 1, Math.floor(sides.length * 0.9))] : 0, 0.2);
+  const half = Math.max(1, Math.round(0.5 * RATE / P.step)); // pose frames in half a second
+  const track = boxCentre.map((_, pf) => {
+    const m = [0, 0, 0];
+    let n = 0;
+    for (let j = Math.max(0, pf - half); j <= Math.min(P.frames - 1, pf + half); j++) {
+      const b = boxCentre[j];
+      if (b) { m[0] += b[0]; m[1] += b[1]; m[2] += b[2]; n++; }
+    }
+    return n ? m.map((v) => v / n) : null;
+  });
+  // a frame without any seen point keeps the last centre (or the next one, at the start)
+  for (let pf = 1; pf < track.length; pf++) if (!track[pf]) track[pf] = track[pf - 1];
+  for (let pf = track.length - 2; pf >= 0; pf--) if (!track[pf]) track[pf] = track[pf + 1];
+  // The sphere round the track's centre that holds the subject's seen points in 98% of the frames: a
+  // camera that sees this sphere sees the subject from any side, as it follows the (smoothed) centre.
+  const reach = [];
+  for (let pf = 0; pf < P.frames; pf++) {
+    const c = track[pf];
+    if (!c) continue;
+    let r = 0;
+    for (let i = 0; i < npts; i++) {
+      const d = Math.hypot(coord(pf, i, 0) - c[0], coord(pf, i, 1) - c[1], coord(pf, i, 2) - c[2]);
+      if (d > r) r = d;
+    }
+    reach.push(r);
+  }
+  reach.sort((a, b) => a - b);
+  const subjectRadius = Math.max(reach.length ? reach[Math.min(reach.length - 1, Math.floor(reach.length * 0.98))] : 0, subjectSize / 2, 0.1);
+  let renderer = null, scene, camera, orbit, pointsGeo, linesGeo, framed = false;
   const bodyOfPoint = new Int32Array(npts).fill(-1), bodyOfEdge = new Int32Array(P.edges.length).fill(-1);
   P.body_points.forEach((pts, bi) => pts.forEach((i) => { bodyOfPoint[i] = bi; }));
   P.body_edges.forEach((es, bi) => es.forEach((i) => { bodyOfEdge[i] = bi; }));
@@ -207,18 +267,13 @@
     renderer.setPixelRatio(window.devicePixelRatio || 1);
     scene = new THREE.Scene();
     scene.background = new THREE.Color(0x11181d);
-    const size = Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 0.5);
-    const centre = new THREE.Vector3((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2);
     const floor = Math.min(0, lo[1]);
     const gridSize = Math.ceil(Math.max(hi[0] - lo[0], hi[2] - lo[2], 2) + 2);
     const grid = new THREE.GridHelper(gridSize, gridSize * 2, 0x546e7a, 0x2c3e46);
-    grid.position.set(Math.round(centre.x), floor, Math.round(centre.z));
+    grid.position.set(Math.round((lo[0] + hi[0]) / 2), floor, Math.round((lo[2] + hi[2]) / 2));
     scene.add(grid);
     camera = new THREE.PerspectiveCamera(45, 1, 0.01, 1000);
-    camera.position.set(centre.x + size * 0.9, centre.y + size * 0.5, centre.z + size * 1.3);
     orbit = new THREE.OrbitControls(camera, renderer.domElement);
-    orbit.target.copy(centre);
-    orbit.update();
     pointsGeo = new THREE.BufferGeometry();
     pointsGeo.setAttribute("position", new THREE.BufferAttribute(new Float32Array(npts * 3), 3).setUsage(THREE.DynamicDrawUsage));
     pointsGeo.setAttribute("color", new THREE.BufferAttribute(new Float32Array(npts * 4), 4).setUsage(THREE.DynamicDrawUsage));
@@ -241,8 +296,38 @@
     const g = A.bodies[bi].segments[k];
     return g.symbol === undefined || g.symbol === null ? (k % 2 ? [0.77, 0.78, 0.8] : [0.6, 0.63, 0.65]) : PAL_RGB[g.symbol % PAL_RGB.length];
   };
+  // The camera on the subject at the current frame, from the front-right and above, as near as fits its
+  // size (a sphere round its box) in the narrower of the view's two angles.
+  function frameSubject() {
+    if (!camera) return;
+    const pf = Math.min(Math.floor(current / P.step), P.frames - 1);
+    const c = track[pf] || [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2];
+    const w = view.clientWidth || 1, h = view.clientHeight || 1;
+    const vfov = camera.fov * Math.PI / 180, hfov = 2 * Math.atan(Math.tan(vfov / 2) * w / h);
+    const dist = 1.05 * subjectRadius / Math.sin(Math.min(vfov, hfov) / 2);
+    const dir = new THREE.Vector3(0.9, 0.5, 1.3).normalize();
+    orbit.target.set(c[0], c[1], c[2]);
+    camera.position.set(c[0] + dir.x * dist, c[1] + dir.y * dist, c[2] + dir.z * dist);
+    camera.near = Math.max(dist / 1000, 0.001);
+    camera.far = dist * 100 + 4 * Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 1);
+    camera.updateProjectionMatrix();
+    orbit.update();
+  }
+  // Follow: the camera and its target move with the subject's smoothed centre; orbiting and zooming
+  // stay the user's.
+  function follow() {
+    if (!camera || !followBox.checked) return;
+    const pf = Math.min(Math.floor(current / P.step), P.frames - 1);
+    const c = track[pf];
+    if (!c) return;
+    const d = new THREE.Vector3(c[0], c[1], c[2]).sub(orbit.target);
+    orbit.target.add(d);
+    camera.position.add(d);
+    orbit.update();
+  }
   function drawPose() {
     if (!scene) return;
+    follow();
     const pf = Math.min(Math.floor(current / P.step), P.frames - 1);
     const pp = pointsGeo.attributes.position.array, pc = pointsGeo.attributes.color.array;
     const at = (i) => [coord(pf, i, 0), coord(pf, i, 1), coord(pf, i, 2)];
@@ -275,6 +360,7 @@
       renderer.setSize(w, h, false);
       camera.aspect = w / Math.max(h, 1);
       camera.updateProjectionMatrix();
+      if (!framed) { frameSubject(); framed = true; }
     }
     drawPlots();
   }
@@ -290,15 +376,27 @@
     g.font = "10px system-ui, sans-serif";
     return [g, w, h];
   };
+  // Runs of K (1-based) where the curve's entries are exact, and the ones that are an upper bound.
+  const exactRuns = (c) => {
+    const ex = c.exact && c.exact.length === c.opt.length ? c.exact : c.opt.map(() => c.stride === 1);
+    const runs = [];
+    ex.forEach((e, i) => {
+      const last = runs[runs.length - 1];
+      if (last && last.exact === !!e) last.to = i + 1; else runs.push({ exact: !!e, from: i + 1, to: i + 1 });
+    });
+    return runs;
+  };
   function drawErrorK() {
     const b = A.bodies[selected];
     const c = (D.curves || [])[selected];
     kTitle.textContent = `Error–K curve: ${b ? b.name : "–"}`;
     const [g, w, h] = fit(kCanvas);
-    if (!b || !c) { kNote.textContent = "No curve for this body."; return; }
+    if (!b || !c) { kNote.textContent = "No curve for this body."; kPanel.dataset.curve = "none"; return; }
     const K = b.segments.length;
     const chosenSum = b.segments.reduce((s, x) => s + x.error, 0);
-    const pts = c.opt.map((v, i) => ({ k: i + 1, v })).filter((p) => p.v !== null);
+    const runs = exactRuns(c);
+    const exactAt = (k) => runs.some((r) => r.exact && k >= r.from && k <= r.to);
+    const pts = c.opt.map((v, i) => ({ k: i + 1, v, exact: exactAt(i + 1) })).filter((p) => p.v !== null);
     const pos = pts.map((p) => p.v).concat([chosenSum]).filter((v) => v > 0);
     const l = 34, r = 8, t = 8, bt = 20;
     const kmax = c.opt.length;
@@ -313,25 +411,55 @@
       g.fillText(`1e${e}`, 2, Y(Math.pow(10, e)) + 3);
     }
     const kt = Math.max(1, Math.round(kmax / 8));
-    for (let k = 1; k <= kmax; k += kt) g.fillText(String(k), X(k) - 3, h - 6);
+    for (let k = 1; k <= kmax; k += kt) if (X(k) < w - r - 24) g.fillText(String(k), X(k) - 3, h - 6);
     g.fillText("K", w - r - 6, h - 6);
     g.strokeStyle = "#c62828"; g.setLineDash([4, 3]);
     g.beginPath(); g.moveTo(X(K), t); g.lineTo(X(K), h - bt); g.stroke(); g.setLineDash([]);
-    g.strokeStyle = "#1565c0"; g.fillStyle = "#1565c0"; g.beginPath();
-    pts.forEach((p, i) => { if (i === 0) g.moveTo(X(p.k), Y(p.v)); else g.lineTo(X(p.k), Y(p.v)); });
-    g.stroke();
-    for (const p of pts) { g.beginPath(); g.arc(X(p.k), Y(p.v), 1.8, 0, 7); g.fill(); }
+    // An upper bound: a dashed line with a band under it, down to the plot's floor (the exact OPT(K) is
+    // somewhere in the band); the exact OPT(K): a solid line with dots.
+    const segs = [];
+    for (let i = 1; i < pts.length; i++) if (pts[i].k === pts[i - 1].k + 1) segs.push([pts[i - 1], pts[i], pts[i - 1].exact && pts[i].exact]);
+    g.fillStyle = "rgba(21,101,192,0.10)";
+    for (const [p0, p1, ex] of segs) if (!ex) {
+      g.beginPath(); g.moveTo(X(p0.k), Y(p0.v)); g.lineTo(X(p1.k), Y(p1.v)); g.lineTo(X(p1.k), h - bt); g.lineTo(X(p0.k), h - bt); g.fill();
+    }
+    g.lineWidth = 1.2;
+    for (const [p0, p1, ex] of segs) {
+      g.strokeStyle = ex ? "#1565c0" : "#5c8fd6"; g.setLineDash(ex ? [] : [3, 2]);
+      g.beginPath(); g.moveTo(X(p0.k), Y(p0.v)); g.lineTo(X(p1.k), Y(p1.v)); g.stroke();
+    }
+    g.setLineDash([]); g.lineWidth = 1;
+    g.fillStyle = "#1565c0";
+    for (const p of pts) if (p.exact) { g.beginPath(); g.arc(X(p.k), Y(p.v), 1.8, 0, 7); g.fill(); }
     g.fillStyle = "#c62828"; g.beginPath(); g.arc(X(K), Y(chosenSum), 3.5, 0, 7); g.fill();
     const optK = c.opt[K - 1];
-    kNote.textContent = `OPT(K): the least sum of squared errors (m², log scale) with exactly K segments, K = 1…${kmax}` +
-      (c.stride > 1 ? `, key frames on every ${c.stride}th frame (an upper bound on the exact OPT(K); errors over every frame)` : " (exact)") +
-      `. Red: the chosen K = ${K} (solver ${A.settings.solver}) and its segments' summed error ${sci(chosenSum)}` +
-      (optK !== null && optK !== undefined ? `; OPT(${K}) = ${sci(optK)}.` : ".");
+    const span = (rs) => rs.map((x) => (x.from === x.to ? `${x.from}` : `${x.from}–${x.to}`)).join(", ");
+    const ex = runs.filter((x) => x.exact), ub = runs.filter((x) => !x.exact);
+    kPanel.dataset.curve = ub.length === 0 ? "exact" : ex.length === 0 ? "upper-bound" : "mixed";
+    const bound = `an upper bound on OPT(K): the least error of the K-segmentations whose key frames are every ${c.stride} frames or the ` +
+      `chosen segmentation's own; the exact OPT(K) is on or below it, in the shaded band (the exact pass over every frame costs too much ` +
+      `${ex.length ? "there" : "on this take"})`;
+    const what = ub.length === 0 ? " (exact)" :
+      ex.length ? `. Solid, K = ${span(ex)}: the exact OPT(K). Dashed, K = ${span(ub)}: ${bound}` : `. Dashed: ${bound}`;
+    const atK = optK === null || optK === undefined ? "" : exactAt(K) ? `; OPT(${K}) = ${sci(optK)}` : `; OPT(${K}) ≤ ${sci(optK)}`;
+    kNote.textContent = `OPT(K): the least sum of squared errors (m², log scale) with exactly K segments, K = 1…${kmax}${what}. ` +
+      `Red: the chosen K = ${K} (solver ${A.settings.solver}) and its segments' summed error ${sci(chosenSum)}${atK}; ` +
+      "no K-segmentation is below OPT(K), so the red dot is on or above the true curve.";
   }
   const gaps = D.gaps;
   function drawGaps() {
+    // Nothing to draw: say so in the panel's place, never an empty plot.
+    const none = !gaps ? (P.kind === "skeleton"
+      ? "No gaps: a skeleton take has none. Its joints are computed from the channels on every frame, so none is ever missing."
+      : "No gaps: this take has no markers.")
+      : !gaps.missing.some((m) => m > 0) ? `No gaps: all ${gaps.labels.length} markers are seen on every frame.` : null;
+    if (none !== null) {
+      gPanel.classList.add("empty");
+      gTitle.textContent = "Gaps";
+      gNote.textContent = none;
+      return;
+    }
     const [g, w, h] = fit(gCanvas);
-    if (!gaps) { gNote.textContent = "A skeleton take: joints have no gaps."; return; }
     const M = gaps.labels.length;
     const with_ = gaps.missing.filter((m) => m > 0).length;
     const rh = Math.max(1, Math.min(8, (h - 4) / Math.max(M, 1)));
@@ -435,6 +563,8 @@
     if (playing) pos = current;
   });
   speedSel.addEventListener("change", () => { speed = +speedSel.value; });
+  followBox.addEventListener("change", () => follow());
+  frameBtn.addEventListener("click", () => frameSubject());
   scrub.addEventListener("input", () => seek(+scrub.value));
   let last = null;
   function loop(now) {
@@ -448,7 +578,7 @@
     requestAnimationFrame(loop);
   }
   window.addEventListener("resize", resize);
-  window.mocapseg = { annotation: A, seek, frame: () => current, data: D };
+  window.mocapseg = { annotation: A, seek, frame: () => current, data: D, select: (bi) => { select(bi); return selected; }, camera: () => camera || null };
   if (bodyRows[0]) bodyRows[0].classList.add("selected");
   resize();
   seek(0);

@@ -5,7 +5,8 @@
 //! (`assets/report/three.min.js`, built by esbuild from the npm package that `package-lock.json` pins),
 //! the page's script and style, and the data are inlined. The data is one JSON document in a
 //! `<script type="application/json">`: the [`Annotation`] as it is, the take's events, the gaps per
-//! marker, the error–K curves, and the poses the 3-D view plays, downsampled to at most
+//! marker, the error–K curves, and the poses the 3-D view plays (markers without the C3D model outputs,
+//! which are not places), downsampled to at most
 //! [`POSE_FPS`] frames per second and quantized to 16-bit integers per coordinate (base64), which keeps
 //! the page small (the size of a long take's page is in the README).
 //!
@@ -110,6 +111,7 @@ fn page_data(take: &Take, annotation: &Annotation, curves: &[ErrorCurve]) -> Res
                 "body": b.name,
                 "opt": c.opt.iter().map(|&v| finite(v)).collect::<Vec<Value>>(),
                 "stride": c.stride,
+                "exact": c.exact,
             }),
             None => Value::Null,
         })
@@ -200,14 +202,19 @@ fn poses(take: &Take, annotation: &Annotation) -> Value {
         }
         ("skeleton", names, edges, pts)
     } else if let Some(m) = take.markers.as_ref() {
-        let mut pts = Vec::with_capacity(sampled.len() * m.count());
+        // Model outputs (angles, forces, moments, powers) are not places: drawn as points they sit in a
+        // cluster at the origin, far from the subject, and the view would frame both.
+        let outputs = crate::bodies::model_outputs(take);
+        let shown: Vec<usize> =
+            (0..m.count()).filter(|&k| !outputs.get(k).copied().unwrap_or(false)).collect();
+        let mut pts = Vec::with_capacity(sampled.len() * shown.len());
         for &f in &sampled {
-            for k in 0..m.count() {
+            for &k in &shown {
                 let p = m.position(m.index(f, k));
                 pts.push(if m.valid(f, k) { p } else { [f32::NAN; 3] });
             }
         }
-        ("markers", m.labels.clone(), Vec::new(), pts)
+        ("markers", shown.iter().map(|&k| m.labels[k].clone()).collect(), Vec::new(), pts)
     } else {
         ("none", Vec::new(), Vec::new(), Vec::new())
     };
