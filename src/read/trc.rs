@@ -118,8 +118,10 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Take> {
     }
     let get = |i: usize| all.get(i).map(|(_, l)| l.as_ref());
 
-    // Line 1: PathFileType <n> (X/Y/Z) <file name>.
-    let first = cells(get(0).unwrap_or(""));
+    // Line 1: PathFileType <n> (X/Y/Z) <file name>, its words split on any white space: OpenSim's
+    // Rajagopal data, OpenCap and MATLAB writers put `PathFileType  4\t(X/Y/Z) <path>` (two spaces, a tab,
+    // a space), which split on tabs alone gives a first cell `PathFileType  4` (issue 25).
+    let first: Vec<&str> = get(0).unwrap_or("").split_whitespace().collect();
     if !first.first().is_some_and(|c| c.eq_ignore_ascii_case("PathFileType")) {
         return Err(err(
             1,
@@ -146,8 +148,16 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Take> {
         ));
     };
     let keys: Vec<&str> = cells(keys);
-    let values: Vec<&str> = cells(values);
+    let mut values: Vec<&str> = cells(values);
     let keys: Vec<&str> = keys.into_iter().filter(|k| !k.is_empty()).collect();
+    // A MATLAB writer seen in the wild puts two tabs between values (`100.0\t\t100.0\t\t500\t\t...`) under
+    // keys one tab apart: when the non-empty values are exactly one per key, they are the keys' values in
+    // order, whatever empty cells lie between them. Otherwise an empty cell is an empty value.
+    if values.iter().filter(|v| !v.is_empty()).count() == keys.len()
+        && values.iter().take(keys.len()).any(|v| v.is_empty())
+    {
+        values.retain(|v| !v.is_empty());
+    }
     let value_of = |key: &str| -> Option<&str> {
         let i = keys.iter().position(|k| k.eq_ignore_ascii_case(key))?;
         values.get(i).copied().filter(|v| !v.is_empty())
