@@ -1,7 +1,7 @@
 //! The Theia3D C3D file's ROTATION group read as a skeleton, against ezc3d's reading of the same 4×4
 //! matrices (`scripts/c3d_rotations_oracle.py`): after forward kinematics through the skeleton we build,
 //! every segment's world rotation and position, mapped back to the lab's axes and unit, at every frame where
-//! it and its ancestors are tracked. Also: the untracked frames are where ezc3d has NaN, the hierarchy
+//! it is tracked (its ancestors tracked or not). Also: the untracked frames are where ezc3d has NaN, the hierarchy
 //! follows Theia3D's names, and the file converts to a GLB with an animation.
 
 #[path = "support/tools.rs"]
@@ -50,20 +50,16 @@ fn theia_rotations_agree_with_ezc3d() {
     let mpu = take.source.metres_per_unit;
     let matrices = o["matrices"].as_array().unwrap();
     let (mut worst_r, mut worst_t, mut compared, mut untracked) = (0.0f64, 0.0f64, 0usize, 0usize);
+    let mut r_hand_337 = None;
     for (f, row) in matrices.iter().enumerate() {
         let world = sk.world_at(f);
         let tracked: Vec<bool> = row.as_array().unwrap().iter().map(|m| !m.is_null()).collect();
         untracked += tracked.iter().filter(|t| !**t).count();
         for (k, m) in row.as_array().unwrap().iter().enumerate() {
             let j = joint[k];
-            // This segment and every ancestor tracked at this frame.
-            let mut a = Some(j);
-            let mut all = true;
-            while let Some(x) = a {
-                all &= tracked[joint.iter().position(|&y| y == x).unwrap()];
-                a = sk.joints[x].parent;
-            }
-            if !all {
+            // Every frame where this segment is tracked, its ancestors tracked or not (issue 25: at frames
+            // 336-337 the pelvis is untracked and the upper body tracked; r_hand was 9.7 mm off at 337).
+            if !tracked[k] {
                 continue;
             }
             let m: Vec<f64> = m.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
@@ -74,12 +70,17 @@ fn theia_rotations_agree_with_ezc3d() {
             let ours_t = Vector3::from(mocapseg::take::UpAxis::Z.from_y_up([p.x, p.y, p.z])) / mpu;
             worst_r = worst_r.max((ours_r - theirs_r).abs().max());
             worst_t = worst_t.max((ours_t - theirs_t).norm());
+            if labels[k] == "r_hand_4X4" && f == 337 {
+                r_hand_337 = Some((ours_t - theirs_t).norm());
+            }
             compared += 1;
         }
     }
+    let r_hand_337 = r_hand_337.expect("r_hand is tracked at frame 337");
     eprintln!(
-        "Theia ROTATION vs ezc3d: {compared} segment-frames, worst rotation element {worst_r:.2e}, worst position {worst_t:.2e} mm; {untracked} untracked"
+        "Theia ROTATION vs ezc3d: {compared} segment-frames, worst rotation element {worst_r:.2e}, worst position {worst_t:.2e} mm; {untracked} untracked; r_hand at frame 337 {r_hand_337:.2e} mm"
     );
+    assert!(r_hand_337 < 1e-3, "r_hand at frame 337: {r_hand_337} mm from ezc3d's matrix");
     // ezc3d: 5 frames of each leg segment and of the pelvis, 3 of each upper-body segment.
     assert_eq!(untracked, 78);
     assert!(compared > 20 * 330, "{compared}");

@@ -11,9 +11,10 @@
 //! Theia3D's segment names (pelvis → thighs → shanks → feet → toes; pelvis → torso → clavicles → upper
 //! arms → lower arms → hands; torso → neck → head; all under `worldbody`); a segment with another name hangs
 //! off `worldbody` when the file has one, else it is a root. A joint's local transform is its parent's
-//! world transform inverted times its own; its offset is its local translation at the first frame where
-//! both are tracked; at an untracked frame it keeps the nearest tracked local transform (a warning says how
-//! many). World transforms are converted to metres and +Y up with the points' unit and up axis; the
+//! world transform, as the skeleton rebuilds it, inverted times its own matrix: so at every frame where a
+//! segment is tracked its world transform is its matrix, even where its parent is untracked (held); its
+//! offset is its local translation at the first frame where both are tracked; at an untracked frame it
+//! keeps the last tracked local transform (before the first, the first; a warning says how many). World transforms are converted to metres and +Y up with the points' unit and up axis; the
 //! segment's own axes are kept (the world rotation is the lab-to-Take rotation times the file's).
 //!
 //! What it leaves as a warning (the rest of the file reads): integer storage, a `RATIO` other than 1, a
@@ -205,37 +206,58 @@ pub fn attach(take: &mut Take, located: &Located, data: &[u8], decode: impl Fn([
     };
     let mut translations = vec![Vector3::zeros(); take.frames * n];
     let mut rotations = vec![UnitQuaternion::identity(); take.frames * n];
+    // Each segment's world transform as the skeleton rebuilds it (its parent's rebuilt world times its
+    // local), by segment and frame, filled in topological order. A tracked segment's local is taken against
+    // its parent's rebuilt world, not the parent's matrix: so its world is its own matrix even where the
+    // parent is untracked and held (issue 25: Theia's pelvis is untracked at frames 336-337 where the
+    // upper body is tracked, and a local against the pelvis's held pose put r_hand 9.7 mm from its matrix).
+    let mut rebuilt: Vec<(UnitQuaternion<f64>, Vector3<f64>)> =
+        vec![(UnitQuaternion::identity(), Vector3::zeros()); take.frames * n];
     let mut joints = Vec::with_capacity(n);
     let mut held = 0usize;
     for (j, &k) in order.iter().enumerate() {
         let p = parent_joint(k).map(|pj| order[pj]);
-        let local: Vec<Option<(UnitQuaternion<f64>, Vector3<f64>)>> = (0..frames)
-            .map(|f| {
-                let c = world[f * n + k]?;
-                match p {
-                    None => Some(c),
-                    Some(p) => {
-                        let (pr, pt) = world[f * n + p]?;
-                        let inv = pr.inverse();
-                        Some((inv * c.0, inv * (c.1 - pt)))
-                    }
+        let local_of = |c: (UnitQuaternion<f64>, Vector3<f64>),
+                        pw: Option<(UnitQuaternion<f64>, Vector3<f64>)>| {
+            match pw {
+                None => c,
+                Some((pr, pt)) => {
+                    let inv = pr.inverse();
+                    (inv * c.0, inv * (c.1 - pt))
                 }
-            })
-            .collect();
-        let first = local.iter().flatten().next().copied();
+            }
+        };
+        // The offset: the local translation at the first frame where the segment and its parent are both
+        // tracked (against the parent's own matrix), else where the segment is.
+        let both = (0..frames).find_map(|f| {
+            let c = world[f * n + k]?;
+            match p {
+                None => Some(c),
+                Some(p) => world[f * n + p].map(|pw| local_of(c, Some(pw))),
+            }
+        });
+        let parent_world =
+            |rebuilt: &[(UnitQuaternion<f64>, Vector3<f64>)], f: usize| p.map(|p| rebuilt[f * n + p]);
+        let first =
+            (0..frames).find_map(|f| world[f * n + k].map(|c| local_of(c, parent_world(&rebuilt, f))));
         let mut last = first.unwrap_or((UnitQuaternion::identity(), Vector3::zeros()));
         for f in 0..take.frames {
-            match local.get(f).copied().flatten() {
-                Some(t) => last = t,
+            let pw = parent_world(&rebuilt, f);
+            match world.get(f * n + k).copied().flatten() {
+                Some(c) => last = local_of(c, pw),
                 None => held += 1,
             }
             translations[f * n + j] = last.1;
             rotations[f * n + j] = last.0;
+            rebuilt[f * n + k] = match pw {
+                None => last,
+                Some((pr, pt)) => (pr * last.0, pt + pr * last.1),
+            };
         }
         joints.push(Joint {
             name: located.labels[k].clone(),
             parent: parent_joint(k),
-            offset: first.map_or(Vector3::zeros(), |t| t.1),
+            offset: both.or(first).map_or(Vector3::zeros(), |t| t.1),
             channels: Vec::new(),
             end_sites: Vec::new(),
         });
