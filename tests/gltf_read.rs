@@ -293,9 +293,11 @@ fn khronos_samples_agree_with_the_gltf_crate() {
         ("khronos_CesiumMan.glb", None, 0, 49),
         ("khronos_Fox_bevy.glb", None, 0, 83),
         ("khronos_Fox_bevy.glb", Some("Walk"), 1, 18),
-        ("khronos_Fox_bevy.glb", Some("Run"), 2, 29),
+        // Run's keys are 1/24 s apart but for one gap of 0.2 s, after which 8 of its 25 keys lie 0.2 frame
+        // off a 24 Hz grid: 120 Hz holds every key (issue 25; 29 frames at 24 Hz before)
+        ("khronos_Fox_bevy.glb", Some("Run"), 2, 140),
         ("khronos_Fox_sep/Fox.gltf", Some("Survey"), 0, 83),
-        ("khronos_Fox_sep/Fox.gltf", Some("Run"), 2, 29),
+        ("khronos_Fox_sep/Fox.gltf", Some("Run"), 2, 140),
         ("khronos_SimpleSkin_bevy.gltf", None, 0, 12),
     ];
     let mut worst = 0.0f64;
@@ -311,6 +313,188 @@ fn khronos_samples_agree_with_the_gltf_crate() {
     let e = reader::read(Path::new("Fox.glb"), &fox, Some("Jump")).unwrap_err().to_string();
     assert!(e.contains("no take named \"Jump\"") && e.contains("Survey, Walk, Run"), "{e}");
     eprintln!("Khronos samples: 4 files, 7 takes, worst joint {worst:.2e} m from the gltf crate's FK");
+}
+
+/// Every distinct key time of animation `index` of a file (issue 25: resampling lost the keys that lay off
+/// the inferred grid): the number of key times, how many no frame of our take lies on (within 0.001
+/// frame), and the worst joint position (m) and world rotation (rad) of that frame against forward
+/// kinematics of the file at the key time by the `gltf` crate (where the key's own value holds).
+fn at_key_times(
+    path: &Path,
+    bytes: &[u8],
+    take_name: Option<&str>,
+    index: usize,
+) -> (usize, usize, f64, f64) {
+    use gltf_read::{load_glb, load_gltf, origin, pose, read_animation, static_trs};
+    let take = reader::read(path, bytes, take_name).unwrap();
+    let loaded = if bytes.starts_with(b"glTF") {
+        load_glb(bytes)
+    } else if bytes.windows(5).any(|w| w == b"data:") {
+        load_data_uris(bytes)
+    } else {
+        load_gltf(path)
+    };
+    let channels = read_animation(&loaded, index);
+    let statics = static_trs(&loaded);
+    let nodes: Vec<gltf::Node> = loaded.doc.nodes().collect();
+    let sk = take.skeleton.as_ref().unwrap();
+    let node_of: Vec<usize> = sk
+        .joints
+        .iter()
+        .map(|j| match nodes.iter().position(|n| n.name() == Some(j.name.as_str())) {
+            Some(n) => n,
+            None => {
+                j.name.strip_prefix("node").and_then(|i| i.parse().ok()).expect("joint named after its node")
+            }
+        })
+        .collect();
+    let mut times: Vec<f64> = channels.iter().flat_map(|c| c.times.iter().map(|&t| t as f64)).collect();
+    times.sort_by(f64::total_cmp);
+    times.dedup_by(|b, a| (*b - *a).abs() < 1e-6);
+    let t0 = times[0];
+    let (mut off, mut worst_p, mut worst_r) = (0usize, 0.0f64, 0.0f64);
+    for &t in &times {
+        let at = (t - t0) * take.frame_rate;
+        let f = at.round();
+        if (at - f).abs() > 1e-3 || f < 0.0 || f as usize >= take.frames {
+            off += 1;
+        }
+        let f = (f.max(0.0) as usize).min(take.frames - 1);
+        let local = pose(&statics, &channels, t);
+        let mut w: Vec<Option<nalgebra::Matrix4<f64>>> = vec![None; nodes.len()];
+        let mut stack: Vec<(usize, nalgebra::Matrix4<f64>)> = (0..nodes.len())
+            .filter(|&n| !nodes.iter().any(|p| p.children().any(|c| c.index() == n)))
+            .map(|n| (n, nalgebra::Matrix4::identity()))
+            .collect();
+        while let Some((n, parent)) = stack.pop() {
+            let m = parent * local[n].matrix();
+            w[n] = Some(m);
+            stack.extend(nodes[n].children().map(|c| (c.index(), m)));
+        }
+        let ours = sk.world_at(f);
+        for (j, &n) in node_of.iter().enumerate() {
+            let m = w[n].expect("joint in the scene");
+            worst_p = worst_p.max((ours[j].1 - origin(&m)).norm());
+            let mut basis = m.fixed_view::<3, 3>(0, 0).into_owned();
+            for mut c in basis.column_iter_mut() {
+                let norm = c.norm();
+                c /= norm;
+            }
+            let theirs = nalgebra::UnitQuaternion::from_matrix(&basis);
+            worst_r = worst_r.max(ours[j].0.angle_to(&theirs));
+        }
+    }
+    (times.len(), off, worst_p, worst_r)
+}
+
+/// The real glTF files, and a skinned chain whose keys lie off the grid of their smallest gap (a rotation
+/// keyed at 0, 0.3, 0.5 and 1 s: smallest gap 0.2 s, so a 5 Hz grid misses 0.3 s by half a frame), at
+/// every key time: each key is a frame of the take, and the take's joints there are the file's.
+#[test]
+fn every_source_key_is_a_frame_with_its_value() {
+    let mut cases: Vec<(String, PathBuf, Vec<u8>, Option<&str>, usize)> = Vec::new();
+    if let Some(dir) = shared("gltf") {
+        for (file, take, index) in [
+            ("khronos_CesiumMan.glb", None, 0),
+            ("khronos_Fox_bevy.glb", None, 0),
+            ("khronos_Fox_bevy.glb", Some("Walk"), 1),
+            ("khronos_Fox_bevy.glb", Some("Run"), 2),
+            ("khronos_Fox_sep/Fox.gltf", Some("Survey"), 0),
+            ("khronos_Fox_sep/Fox.gltf", Some("Run"), 2),
+            ("khronos_SimpleSkin_bevy.gltf", None, 0),
+        ] {
+            let p = dir.join(file);
+            let b = std::fs::read(&p).unwrap();
+            cases.push((format!("{file} {take:?}"), p, b, take, index));
+        }
+    }
+    cases.push(("irregular keys".into(), PathBuf::from("irregular.gltf"), irregular_gltf(), None, 0));
+    for (name, path, bytes, take, index) in &cases {
+        let (keys, off, p, r) = at_key_times(path, bytes, *take, *index);
+        eprintln!("{name}: {keys} key times, {off} off the frames, worst joint {p:.2e} m, {r:.2e} rad");
+        assert_eq!(off, 0, "{name}: {off} of {keys} key times fall between frames");
+        assert!(p < 1e-5 && r < 1e-4, "{name}: {p} m, {r} rad from the file at its key times");
+    }
+    let t = reader::read(Path::new("irregular.gltf"), &irregular_gltf(), None).unwrap();
+    assert_eq!((t.frame_rate, t.frames), (10.0, 11), "the grid of 0.1 s holds every key");
+    assert!(t.warnings.iter().all(|w| !w.contains("off the")), "{:?}", t.warnings);
+}
+
+/// A two-joint skinned chain as a .gltf with a data: URI: the child's rotation keyed at 0, 0.3, 0.5, 1 s
+/// (about Z, 0, 40, 10, 90 degrees), the root's translation at 0, 0.5, 1 s.
+fn irregular_gltf() -> Vec<u8> {
+    let rot_t = [0.0f32, 0.3, 0.5, 1.0];
+    let rot = [0.0f32, 40.0, 10.0, 90.0].map(|d| {
+        let h = (d as f64).to_radians() / 2.0;
+        [0.0, 0.0, h.sin() as f32, h.cos() as f32]
+    });
+    let tr_t = [0.0f32, 0.5, 1.0];
+    let tr = [[0.0f32, 1.0, 0.0], [0.2, 1.1, 0.0], [0.5, 1.0, 0.1]];
+    let ibm: Vec<f32> = [[1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]; 2]
+        .iter()
+        .flat_map(|m: &[f32; 16]| m.to_vec())
+        .collect();
+    let mut buf: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut put = |floats: &[f32], buf: &mut Vec<u8>| {
+        let at = buf.len();
+        for v in floats {
+            buf.extend(v.to_le_bytes());
+        }
+        views.push(serde_json::json!({"buffer": 0, "byteOffset": at, "byteLength": floats.len() * 4}));
+        views.len() - 1
+    };
+    let v_rt = put(&rot_t, &mut buf);
+    let v_r = put(&rot.concat(), &mut buf);
+    let v_tt = put(&tr_t, &mut buf);
+    let v_t = put(&tr.concat(), &mut buf);
+    let v_ibm = put(&ibm, &mut buf);
+    let b64 = {
+        let alphabet = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let mut out = String::new();
+        for chunk in buf.chunks(3) {
+            let n = chunk.iter().enumerate().fold(0u32, |acc, (i, &b)| acc | (b as u32) << (16 - 8 * i));
+            for i in 0..4 {
+                out.push(if i <= chunk.len() {
+                    alphabet[(n >> (18 - 6 * i) & 63) as usize] as char
+                } else {
+                    '='
+                });
+            }
+        }
+        out
+    };
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [
+            {"name": "root", "translation": [0.0, 1.0, 0.0], "children": [1]},
+            {"name": "child", "translation": [0.0, 0.5, 0.0]}
+        ],
+        "skins": [{"joints": [0, 1], "inverseBindMatrices": 4}],
+        "accessors": [
+            {"bufferView": v_rt, "componentType": 5126, "count": 4, "type": "SCALAR", "min": [0.0], "max": [1.0]},
+            {"bufferView": v_r, "componentType": 5126, "count": 4, "type": "VEC4"},
+            {"bufferView": v_tt, "componentType": 5126, "count": 3, "type": "SCALAR", "min": [0.0], "max": [1.0]},
+            {"bufferView": v_t, "componentType": 5126, "count": 3, "type": "VEC3"},
+            {"bufferView": v_ibm, "componentType": 5126, "count": 2, "type": "MAT4"}
+        ],
+        "bufferViews": views,
+        "buffers": [{"byteLength": buf.len(), "uri": format!("data:application/octet-stream;base64,{b64}")}],
+        "animations": [{
+            "name": "irregular",
+            "samplers": [
+                {"input": 0, "output": 1, "interpolation": "LINEAR"},
+                {"input": 2, "output": 3, "interpolation": "LINEAR"}
+            ],
+            "channels": [
+                {"sampler": 0, "target": {"node": 1, "path": "rotation"}},
+                {"sampler": 1, "target": {"node": 0, "path": "translation"}}
+            ]
+        }]
+    });
+    serde_json::to_vec(&doc).unwrap()
 }
 
 // ----- malformed input -----

@@ -22,9 +22,12 @@
 //! - **Frame rate**: our own files state it (`scenes[0].extras.mocapseg.take`). Otherwise it is inferred
 //!   from the animation's keyframe times: `1 / step`, where the step is the mean spacing when the
 //!   distinct times (merged within 1 µs) are evenly spaced (every gap within 1 % of the mean), else the
-//!   smallest gap; a rate within 0.01 % of a whole number is rounded to it. Frame 0 is the earliest key
-//!   (its number, [`Take::first_frame`], is `1 + round(t0 · rate)`), the last frame the latest key, and
-//!   every frame is sampled at `t0 + f / rate`. Key times off that grid get a warning.
+//!   smallest gap; a rate within 0.01 % of a whole number is rounded to it. When some key lies off that
+//!   grid (more than 0.001 frame from a frame), the step is instead the largest whole fraction of a key gap
+//!   (a gap / k, k up to 60, within the 100-frames-per-key limit) on whose grid every key lies, so that
+//!   every source key is a frame and keeps its value. Frame 0 is the earliest key (its number,
+//!   [`Take::first_frame`], is `1 + round(t0 · rate)`), the last frame the latest key, and every frame is
+//!   sampled at `t0 + f / rate`. Key times that no such grid holds get a warning (they are interpolated).
 //! - **Units and axes**: glTF is metres, +Y up, right-handed, as the Take is. Our own files give back the
 //!   original source's unit and up axis in [`Take::source`] (`scenes[0].extras.mocapseg.source`), so a
 //!   BVH or C3D writer can restore them.
@@ -717,7 +720,7 @@ impl<'a> Doc<'a> {
                     .iter()
                     .filter(|&&t| {
                         let f = (t - first) * rate;
-                        (f - f.round()).abs() > 0.05
+                        (f - f.round()).abs() > KEY_SNAP
                     })
                     .count();
                 if off > 0 {
@@ -822,7 +825,7 @@ impl<'a> Doc<'a> {
         let nj = joint_nodes.len();
         let mut translations = Vec::with_capacity(frames * nj);
         let mut rotations = Vec::with_capacity(frames * nj);
-        let tol = 1e-3 / rate;
+        let tol = KEY_SNAP / rate;
         let mut positions: Vec<[f32; 3]> = Vec::with_capacity(frames * marker_nodes.len());
         let mut residuals: Vec<f32> = Vec::with_capacity(frames * marker_nodes.len());
         for f in 0..frames {
@@ -1041,13 +1044,51 @@ fn mocapseg_extras(extras: &json::Extras) -> Option<serde_json::Value> {
 /// The rate of the keyframe times (sorted, distinct): see the module docs.
 fn infer_rate(times: &[f64]) -> f64 {
     let n = times.len();
-    let mean = (times[n - 1] - times[0]) / (n - 1) as f64;
-    let gaps = times.windows(2).map(|w| w[1] - w[0]);
-    let even = gaps.clone().all(|g| (g - mean).abs() <= 0.01 * mean);
-    let step = if even { mean } else { gaps.fold(f64::INFINITY, f64::min) };
-    let rate = 1.0 / step;
-    if (rate - rate.round()).abs() <= 1e-4 * rate { rate.round() } else { rate }
+    let (first, last) = (times[0], times[n - 1]);
+    let mean = (last - first) / (n - 1) as f64;
+    let gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    let whole = |rate: f64| if (rate - rate.round()).abs() <= 1e-4 * rate { rate.round() } else { rate };
+    let even = gaps.iter().all(|g| (g - mean).abs() <= 0.01 * mean);
+    let old = whole(1.0 / if even { mean } else { gaps.iter().copied().fold(f64::INFINITY, f64::min) });
+    // Every key on a frame (within the sampler's snap of 1e-3 frames), so that no key's value is lost
+    // between frames (issue 25: BrainStem's keys lie off the grid of its smallest gap, and its joints
+    // landed 0.6 mm and 0.95 mrad from the source at the source's key times).
+    let hits = |rate: f64| {
+        times.iter().all(|&t| ((t - first) * rate - ((t - first) * rate).round()).abs() <= KEY_SNAP)
+    };
+    if hits(old) {
+        return old;
+    }
+    // The grid of the largest step that every key lies on: a step is a gap divided by a whole number (the
+    // distinct gaps, smallest first, each divided by 1 to MAX_SUBDIVISION), within the reader's frame
+    // limit (100 frames per key).
+    let mut distinct: Vec<f64> = gaps.clone();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup_by(|b, a| (*b - *a).abs() <= 1e-6);
+    let most_frames = 100.0 * n as f64 + 10_000.0;
+    let mut steps: Vec<f64> = distinct
+        .iter()
+        .take(MAX_GAPS)
+        .flat_map(|&g| (1..=MAX_SUBDIVISION).map(move |k| g / k as f64))
+        .filter(|&step| step > 0.0 && (last - first) / step + 1.0 <= most_frames)
+        .collect();
+    steps.sort_by(|a, b| b.total_cmp(a));
+    for step in steps {
+        for rate in [whole(1.0 / step), 1.0 / step] {
+            if hits(rate) {
+                return rate;
+            }
+        }
+    }
+    old // no grid holds every key: those keys are interpolated (the caller warns)
 }
+
+/// How far (in frames) a key may lie from a frame and still be that frame's value (the sampler snaps it).
+const KEY_SNAP: f64 = 1e-3;
+/// The distinct key gaps, smallest first, whose whole fractions [`infer_rate`] tries as steps ...
+const MAX_GAPS: usize = 16;
+/// ... each divided by at most this.
+const MAX_SUBDIVISION: usize = 60;
 
 fn component_value(data: &[u8], at: usize, component: ComponentType, normalized: bool) -> f64 {
     let b = |i: usize| data[at + i];
