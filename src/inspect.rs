@@ -38,6 +38,17 @@ pub struct Summary {
     /// or `--take`'s. Filled by the caller (`read::takes`), not from the Take.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub takes: Option<Vec<String>>,
+    /// Of those takes, the one read and why (FBX: the first stack that moves the skeleton unless `--take`
+    /// names one). Filled by the caller (`read::take_read`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub take_read: Option<TakeRead>,
+}
+
+/// The take a file's read uses, and why.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct TakeRead {
+    pub name: String,
+    pub why: String,
 }
 
 /// Gaps of one marker.
@@ -112,6 +123,7 @@ pub fn summarise(take: &Take) -> Summary {
         }),
         warnings: take.warnings.clone(),
         takes: None,
+        take_read: None,
     }
 }
 
@@ -182,6 +194,9 @@ pub fn render_text(s: &Summary) -> String {
     }
     if let Some(t) = &s.takes {
         let _ = writeln!(o, "  {} takes: {}", t.len(), t.join(", "));
+    }
+    if let Some(t) = &s.take_read {
+        let _ = writeln!(o, "  take read: {} ({})", t.name, t.why);
     }
     let _ = writeln!(o, "  {} events", s.events.len());
     for e in &s.events {

@@ -31,9 +31,11 @@ fn read(name: &str, take: Option<&str>) -> Option<Take> {
 fn stacks_rates_frames_units() {
     // (file, take, frames, rate, first frame, unit, up, joints)
     type Case<'a> = (&'a str, Option<&'a str>, usize, f64, i64, &'a str, UpAxis, usize);
-    let cases: [Case; 8] = [
+    let cases: [Case; 9] = [
         ("cmu_01_01_isaacgym_blender.fbx", None, 2752, 120.0, 0, "cm", UpAxis::Y, 38),
-        ("ufbx_blender_279_sausage_7400_binary.fbx", None, 2, 24.0, 0, "m", UpAxis::Y, 4),
+        // by default the first stack that moves: Skeleton|Spin (Skeleton|Base's 36 curves hold still)
+        ("ufbx_blender_279_sausage_7400_binary.fbx", None, 20, 24.0, 0, "m", UpAxis::Y, 4),
+        ("ufbx_blender_279_sausage_7400_binary.fbx", Some("Skeleton|Base"), 2, 24.0, 0, "m", UpAxis::Y, 4),
         ("ufbx_blender_279_sausage_7400_binary.fbx", Some("Skeleton|Spin"), 20, 24.0, 0, "m", UpAxis::Y, 4),
         ("ufbx_blender_279_sausage_7400_binary.fbx", Some("Skeleton|Wiggle"), 20, 24.0, 0, "m", UpAxis::Y, 4),
         ("ufbx_max_transformed_skin_7500_ascii.fbx", None, 101, 30.0, 0, "cm", UpAxis::Z, 5),
@@ -73,6 +75,49 @@ fn stacks_rates_frames_units() {
         e.ends_with("no take named \"Jump\": the file has Skeleton|Base, Skeleton|Spin, Skeleton|Wiggle"),
         "{e}"
     );
+}
+
+/// The most any joint moves from its pose at frame 0: metres plus radians (Spin turns a vertical chain
+/// about its own axis, so its rotations move and its positions hardly).
+fn motion(t: &Take) -> f64 {
+    let s = t.skeleton.as_ref().unwrap();
+    let a = s.world_at(0);
+    (0..t.frames)
+        .flat_map(|f| {
+            s.world_at(f).into_iter().zip(a.clone()).map(|(p, q)| (p.1 - q.1).norm() + p.0.angle_to(&q.0))
+        })
+        .fold(0.0, f64::max)
+}
+
+/// A Mixamo download holds `Take 001` (still) before `mixamo.com` (the motion): by default the motion is
+/// read, and `take_read` (what `inspect` prints) says which stack and why (issue 25). The scene is
+/// `tests/producers/fbx/mixamo-like-bin-7400.fbx` (scripts/mixamo_like_fbx.py: a real Blender 2.79 file's
+/// skeleton and first two stacks, renamed as Mixamo names them); the real Blender file itself, whose
+/// first stack holds still too, is held to the same rule in `stacks_rates_frames_units`.
+#[test]
+fn a_mixamo_like_file_reads_the_stack_that_moves() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/producers/fbx/mixamo-like-bin-7400.fbx");
+    let b = std::fs::read(&p).unwrap();
+    assert_eq!(fbx::takes(&p, &b).unwrap(), ["Take 001", "mixamo.com"]);
+    let default = fbx::read(&p, &b, None).unwrap();
+    let named = fbx::read(&p, &b, Some("mixamo.com")).unwrap();
+    let still = fbx::read(&p, &b, Some("Take 001")).unwrap();
+    assert_eq!(default.skeleton, named.skeleton, "the default is mixamo.com");
+    assert_eq!(default.frames, 20);
+    assert!(motion(&default) > 0.1, "mixamo.com moves: {}", motion(&default));
+    assert!(motion(&still) < 1e-9, "Take 001 holds still: {}", motion(&still));
+    let joints: Vec<&str> =
+        default.skeleton.as_ref().unwrap().joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(joints, ["mixamorig:Bottom", "mixamorig:Middle", "mixamorig:Top"]);
+    let (name, why) = fbx::take_read(&p, &b, None).unwrap().unwrap();
+    assert_eq!(name, "mixamo.com");
+    assert!(
+        why.contains("the first animation stack that moves the skeleton")
+            && why.contains("Take 001 holds still"),
+        "{why}"
+    );
+    let (name, why) = fbx::take_read(&p, &b, Some("Take 001")).unwrap().unwrap();
+    assert_eq!((name.as_str(), why.as_str()), ("Take 001", "named by --take"));
 }
 
 #[test]

@@ -11,6 +11,8 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
     print_warnings(&take, &args.file);
     let mut summary = mocapseg::inspect::summarise(&take);
     summary.takes = mocapseg::read::takes(&args.file)?;
+    summary.take_read = mocapseg::read::take_read(&args.file, args.input.take.as_deref())?
+        .map(|(name, why)| mocapseg::inspect::TakeRead { name, why });
     if args.json {
         super::emit(&serde_json::to_string_pretty(&summary)?)?;
     } else {

@@ -144,8 +144,8 @@ pub struct InputArgs {
     /// writers that flag every sample (the residual is then recorded as 0).
     #[arg(long)]
     pub ignore_residual: bool,
-    /// glTF and FBX: the animation (take, FBX animation stack) to read, by name (`inspect` lists them;
-    /// default: the first).
+    /// glTF and FBX: the animation (take, FBX animation stack) to read, by name (`inspect` lists them
+    /// and says which is read; default: glTF's first, FBX's first that moves the skeleton).
     #[arg(long, value_name = "NAME")]
     pub take: Option<String>,
 }

@@ -2,8 +2,9 @@
 //! stack of a skeleton into a [`Take`].
 //!
 //! What is read:
-//! - **The take**: the first animation stack, or the one named with `--take NAME` ([`read`]'s `take`);
-//!   [`takes`] lists them (`mocapseg inspect`). FBX 6.1 `Takes` are stacks too (ufbx makes them so). The
+//! - **The take**: the one named with `--take NAME` ([`read`]'s `take`), else the first animation stack
+//!   whose curves move the skeleton (a Mixamo download's `mixamo.com`, not its still `Take 001`), else the
+//!   first; [`takes`] lists them and [`take_read`] says which is read and why (`mocapseg inspect`). FBX 6.1 `Takes` are stacks too (ufbx makes them so). The
 //!   stack's layers are blended as the file says (ufbx evaluates them with their weights).
 //! - **Joints**: the skeleton nodes (`LimbNode`, ufbx's bones), in depth-first order over the node tree;
 //!   each joint's parent is its nearest ancestor that is a joint, so the nodes between joints and above
@@ -255,28 +256,17 @@ fn q(v: ufbx::Quat) -> UnitQuaternion<f64> {
     if q.norm() > 1e-12 { UnitQuaternion::new_normalize(q) } else { UnitQuaternion::identity() }
 }
 
-/// Reads the animation stack named `take` (the first when `None`) of an FBX file into a Take.
-pub fn read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Take> {
-    let scene = load(path, bytes)?;
-    let names: Vec<String> = scene.anim_stacks.iter().map(|s| stack_name(s)).collect();
-    let stack = match take {
-        None => scene.anim_stacks.first(),
-        Some(w) => Some(
-            scene
-                .anim_stacks
-                .get(names.iter().position(|n| n == w).ok_or_else(|| Error::Unsupported {
-                    file: path.to_path_buf(),
-                    message: format!(
-                        "no take named {w:?}: the file has {}",
-                        if names.is_empty() { "no animation stack".to_string() } else { names.join(", ") }
-                    ),
-                })?)
-                .expect("index of a name"),
-        ),
-    };
+/// The skeleton's nodes: the joints (skeleton nodes, depth first from the root, children in file order),
+/// each joint's parent joint, and which nodes are joints or above one (`needed`, by node index).
+struct Bones {
+    joint_nodes: Vec<usize>,
+    parents: Vec<Option<usize>>,
+    needed: Vec<bool>,
+}
+
+fn bones(scene: &ufbx::Scene) -> Bones {
     let nodes: &[ufbx::Ref<ufbx::Node>] = &scene.nodes;
     let index_of = |n: &ufbx::Node| n.element.typed_id as usize;
-    // Joints, depth first from the root, children in file order.
     let mut joint_nodes: Vec<usize> = Vec::new();
     let mut stack_nodes = vec![index_of(&scene.root_node)];
     while let Some(n) = stack_nodes.pop() {
@@ -287,12 +277,6 @@ pub fn read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Take> {
         for c in node.children.iter().rev() {
             stack_nodes.push(index_of(c));
         }
-    }
-    if joint_nodes.is_empty() {
-        return Err(Error::Unsupported {
-            file: path.to_path_buf(),
-            message: "no skeleton (no LimbNode): nothing to read as a take".into(),
-        });
     }
     let mut joint_of = vec![None; nodes.len()];
     for (j, &n) in joint_nodes.iter().enumerate() {
@@ -312,7 +296,6 @@ pub fn read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Take> {
             None
         })
         .collect();
-    // The nodes to evaluate: joints and their ancestors, parents first.
     let mut needed = vec![false; nodes.len()];
     for &n in &joint_nodes {
         let mut at = Some(n);
@@ -324,6 +307,103 @@ pub fn read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Take> {
             at = parent_of(a);
         }
     }
+    Bones { joint_nodes, parents, needed }
+}
+
+/// How many of a stack's curves move the skeleton: curves of `Lcl Translation`, `Lcl Rotation` or `Lcl
+/// Scaling` of a node that is a joint or above one, whose keys do not all hold one value.
+fn moving_curves(stack: &ufbx::AnimStack, needed: &[bool]) -> usize {
+    let mut count = 0;
+    for layer in stack.layers.iter() {
+        for prop in layer.anim_props.iter() {
+            let e: &ufbx::Element = &prop.element;
+            let on_skeleton = e.type_ == ufbx::ElementType::Node
+                && needed.get(e.typed_id as usize).copied().unwrap_or(false);
+            let name: &str = &prop.prop_name;
+            if !on_skeleton || !matches!(name, "Lcl Translation" | "Lcl Rotation" | "Lcl Scaling") {
+                continue;
+            }
+            for curve in prop.anim_value.curves.iter().flatten() {
+                // ufbx's bounds of the keys' values; a curve of one key, or of keys at one value, holds still
+                if curve.keyframes.len() > 1 && curve.max_value - curve.min_value > 1e-6 {
+                    count += 1;
+                }
+            }
+        }
+    }
+    count
+}
+
+/// The stack a read uses, by index, and why: the one named `take`, else the first stack whose curves move
+/// the skeleton, else the first. Mixamo's downloads hold `Take 001` (the character holding still) before
+/// `mixamo.com` (the motion): the first stack alone gave a user converting one a rest pose, where
+/// Blender's import shows the motion (issue 25: `mixamorig:LeftHand` 1.62 m off at 0 s).
+fn pick_stack(
+    path: &Path,
+    scene: &ufbx::Scene,
+    needed: &[bool],
+    take: Option<&str>,
+) -> Result<Option<(usize, String)>> {
+    let names: Vec<String> = scene.anim_stacks.iter().map(|s| stack_name(s)).collect();
+    if let Some(w) = take {
+        let Some(i) = names.iter().position(|n| n == w) else {
+            return Err(Error::Unsupported {
+                file: path.to_path_buf(),
+                message: format!(
+                    "no take named {w:?}: the file has {}",
+                    if names.is_empty() { "no animation stack".to_string() } else { names.join(", ") }
+                ),
+            });
+        };
+        return Ok(Some((i, "named by --take".to_string())));
+    }
+    if names.is_empty() {
+        return Ok(None);
+    }
+    if names.len() == 1 {
+        return Ok(Some((0, "the only animation stack".to_string())));
+    }
+    let moving: Vec<usize> = scene.anim_stacks.iter().map(|s| moving_curves(s, needed)).collect();
+    let still = |upto: usize| -> String {
+        (0..upto).map(|i| format!("{} holds still", names[i])).collect::<Vec<_>>().join(", ")
+    };
+    Ok(Some(match moving.iter().position(|&m| m > 0) {
+        Some(0) => (0, format!("the first animation stack, and it moves: {} moving curves", moving[0])),
+        Some(i) => (
+            i,
+            format!(
+                "the first animation stack that moves the skeleton: {} moving curves; {}",
+                moving[i],
+                still(i)
+            ),
+        ),
+        None => (0, "the first animation stack (none moves the skeleton)".to_string()),
+    }))
+}
+
+/// The animation stack a read with `take` uses (see [`read`]) and why, for `mocapseg inspect`; `None` for
+/// a file without one.
+pub fn take_read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Option<(String, String)>> {
+    let scene = load(path, bytes)?;
+    let b = bones(&scene);
+    Ok(pick_stack(path, &scene, &b.needed, take)?.map(|(i, why)| (stack_name(&scene.anim_stacks[i]), why)))
+}
+
+/// Reads an FBX file's animation stack into a Take: the one named `take`, else the first that moves the
+/// skeleton (see [`pick_stack`]).
+pub fn read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Take> {
+    let scene = load(path, bytes)?;
+    let nodes: &[ufbx::Ref<ufbx::Node>] = &scene.nodes;
+    let Bones { joint_nodes, parents, needed } = bones(&scene);
+    if joint_nodes.is_empty() {
+        return Err(Error::Unsupported {
+            file: path.to_path_buf(),
+            message: "no skeleton (no LimbNode): nothing to read as a take".into(),
+        });
+    }
+    let stack = pick_stack(path, &scene, &needed, take)?.map(|(i, _)| &scene.anim_stacks[i]);
+    let index_of = |n: &ufbx::Node| n.element.typed_id as usize;
+    let parent_of = |n: usize| nodes[n].parent.as_ref().map(|p| index_of(p));
     let mut posed: Vec<usize> = (0..nodes.len()).filter(|&n| needed[n]).collect();
     posed.sort_by_key(|&n| nodes[n].node_depth);
 

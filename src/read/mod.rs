@@ -26,7 +26,8 @@ pub struct ReadOptions {
     pub asf: Option<std::path::PathBuf>,
     /// C3D: read samples flagged invalid as valid points (see [`c3d::Options::ignore_residual`]).
     pub c3d_ignore_residual: bool,
-    /// glTF and FBX: the animation (take, FBX animation stack) to read, by name; `None` reads the first.
+    /// glTF and FBX: the animation (take, FBX animation stack) to read, by name; `None` reads glTF's
+    /// first, FBX's first that moves the skeleton (see `read::fbx`).
     pub take: Option<String>,
 }
 
@@ -187,6 +188,27 @@ pub fn takes(path: &Path) -> Result<Option<Vec<String>>> {
     match detect(path, &bytes) {
         Some(Format::Gltf) => gltf::takes(path, &bytes).map(Some),
         Some(Format::Fbx) => fbx::takes(path, &bytes).map(Some),
+        _ => Ok(None),
+    }
+}
+
+/// The take a read with `take` (`--take`) uses, by name, and why, for the formats that hold several
+/// (`None` for the others and for a file with none): glTF reads the named animation, else the first; FBX
+/// the named stack, else the first that moves the skeleton ([`fbx::take_read`]).
+pub fn take_read(path: &Path, take: Option<&str>) -> Result<Option<(String, String)>> {
+    if sniff_file(path)? == Some(Format::C3d) {
+        return Ok(None);
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    match detect(path, &bytes) {
+        Some(Format::Gltf) => {
+            let names = gltf::takes(path, &bytes)?;
+            Ok(match take {
+                Some(w) => names.iter().any(|n| n == w).then(|| (w.to_string(), "named by --take".into())),
+                None => names.first().map(|n| (n.clone(), "the first animation".into())),
+            })
+        }
+        Some(Format::Fbx) => fbx::take_read(path, &bytes, take),
         _ => Ok(None),
     }
 }
