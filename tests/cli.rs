@@ -253,3 +253,48 @@ fn segment_reads_csv_signals_with_l2() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("line 3"), "{}", stderr(&o));
 }
+
+/// A file whose content is not its extension (a BVH named `.c3d`, a TRC named `.bvh`) is read by its
+/// content, with one warning line that says so; a file whose name agrees gets none (issue 25).
+#[test]
+fn content_that_is_not_its_extension_is_read_with_one_warning() {
+    let d = tmp("misnamed");
+    let cases = [
+        (
+            sample("xia_angry_13_000.bvh"),
+            "xia.c3d",
+            "bvh",
+            "the content is BVH whatever the name says (.c3d names C3D): read by its content",
+        ),
+        (
+            sample("c3dorg-s03_gait-pig.c3d"),
+            "gait.bvh",
+            "c3d",
+            "the content is C3D whatever the name says (.bvh names BVH): read by its content",
+        ),
+        (
+            root_file("tests/producers/trc/cortex_padded_counts.trc"),
+            "gait.glb",
+            "trc",
+            "the content is TRC whatever the name says (.glb names glTF): read by its content",
+        ),
+    ];
+    for (src, name, format, warning) in cases {
+        let misnamed = d.join(name);
+        std::fs::copy(&src, &misnamed).unwrap();
+        let o = run(bin().args(["inspect", "--json"]).arg(&misnamed));
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["format"], format, "{name}");
+        let lines: Vec<String> =
+            stderr(&o).lines().filter(|l| l.contains("whatever the name says")).map(str::to_string).collect();
+        assert_eq!(lines, [format!("mocapseg: warning: {}: {warning}", misnamed.display())], "{name}");
+        // the same file under its own name: no such warning
+        let o = run(bin().args(["inspect", "--json"]).arg(&src));
+        assert!(o.status.success() && !stderr(&o).contains("whatever the name says"), "{}", stderr(&o));
+    }
+}
+
+fn root_file(rel: &str) -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
+}

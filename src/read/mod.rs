@@ -83,16 +83,66 @@ pub(crate) fn rotation_of(m: &nalgebra::Matrix3<f64>) -> nalgebra::UnitQuaternio
 /// Reads a capture (C3D, BVH, TRC, ASF/AMC, glTF, FBX) into a Take.
 pub fn open(path: &Path, options: &ReadOptions) -> Result<Take> {
     if sniff_file(path)? == Some(Format::C3d) {
-        return c3d::open_with(path, &options.c3d()); // streams the data: peak memory near the Take's size
+        // streams the data: peak memory near the Take's size
+        let mut take = c3d::open_with(path, &options.c3d())?;
+        take.warnings.extend(name_disagrees(path, Format::C3d));
+        return Ok(take);
     }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     read_bytes(path, &bytes, options)
 }
 
 /// Reads a file already in memory (`path` names it in messages and picks the format by extension when
-/// the content does not tell).
+/// the content does not tell). A file whose content is one format and whose extension names another
+/// (a BVH named `.c3d`) is read by its content, with a warning that says so (issue 25): the name is
+/// likely a mistake the user wants to know about, and the content is what can be read.
 pub fn read_bytes(path: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Take> {
-    match detect(path, bytes) {
+    let format = detect(path, bytes);
+    let mut take = read_detected(path, bytes, options, format)?;
+    take.warnings.extend(format.and_then(|f| name_disagrees(path, f)));
+    Ok(take)
+}
+
+/// The format a file's extension names (`.bvh`, `.c3d`, `.trc`, `.asf`/`.amc`, `.glb`/`.gltf`, `.fbx`),
+/// in any letter case; `None` for any other extension.
+pub fn format_of_name(path: &Path) -> Option<Format> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("bvh") => Some(Format::Bvh),
+        Some("c3d") => Some(Format::C3d),
+        Some("trc") => Some(Format::Trc),
+        Some("asf" | "amc") => Some(Format::Acclaim),
+        Some("glb" | "gltf") => Some(Format::Gltf),
+        Some("fbx") => Some(Format::Fbx),
+        _ => None,
+    }
+}
+
+/// The warning for a file read as `format` whose extension names another format; `None` when they agree
+/// or the extension names none.
+fn name_disagrees(path: &Path, format: Format) -> Option<String> {
+    let named = format_of_name(path).filter(|&n| n != format)?;
+    let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
+    Some(format!(
+        "the content is {} whatever the name says (.{ext} names {}): read by its content",
+        format_name(format),
+        format_name(named)
+    ))
+}
+
+fn format_name(format: Format) -> &'static str {
+    match format {
+        Format::Bvh => "BVH",
+        Format::C3d => "C3D",
+        Format::Trc => "TRC",
+        Format::Acclaim => "ASF/AMC",
+        Format::Gltf => "glTF",
+        Format::Fbx => "FBX",
+    }
+}
+
+fn read_detected(path: &Path, bytes: &[u8], options: &ReadOptions, format: Option<Format>) -> Result<Take> {
+    match format {
         Some(Format::Bvh) => bvh::read(path, bytes, options),
         Some(Format::C3d) => c3d::read_with(path, bytes, &options.c3d()),
         Some(Format::Trc) => trc::read(path, bytes),
@@ -129,16 +179,7 @@ pub fn detect(path: &Path, bytes: &[u8]) -> Option<Format> {
     if acclaim::sniff(bytes).is_some() {
         return Some(Format::Acclaim);
     }
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
-    match ext.as_deref() {
-        Some("bvh") => Some(Format::Bvh),
-        Some("c3d") => Some(Format::C3d),
-        Some("trc") => Some(Format::Trc),
-        Some("asf" | "amc") => Some(Format::Acclaim),
-        Some("glb" | "gltf") => Some(Format::Gltf),
-        Some("fbx") => Some(Format::Fbx),
-        _ => None,
-    }
+    format_of_name(path)
 }
 
 /// An ASF (the skeleton alone, its rest pose) or an AMC with its ASF (`options.asf`, else the one beside it).
