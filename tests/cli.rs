@@ -298,3 +298,18 @@ fn content_that_is_not_its_extension_is_read_with_one_warning() {
 fn root_file(rel: &str) -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
+
+/// `batch --help` names every format a folder search takes, and says what it does with an ASF (issue 25:
+/// it named .bvh, .c3d and .trc only, while the search takes them all; the search itself is the unit test
+/// `a_folder_search_finds_every_input_format` in src/cli/batch.rs).
+#[test]
+fn batch_help_names_every_format_a_folder_search_takes() {
+    for args in [&["batch", "--help"][..], &["--help"][..]] {
+        let o = run(bin().args(args));
+        assert!(o.status.success(), "{}", stderr(&o));
+        let help = String::from_utf8_lossy(&o.stdout).replace('\n', " ");
+        for ext in [".c3d", ".bvh", ".trc", ".amc", ".fbx", ".glb", ".gltf", ".asf"] {
+            assert!(help.contains(ext), "{args:?}: {ext} missing from the help: {help}");
+        }
+    }
+}

@@ -1,8 +1,9 @@
 //! `mocapseg batch`: convert many files in parallel (rayon); a bad file is one line and the rest go on.
 //!
 //! What a run does, in order (each step one function below):
-//! 1. **Plan** ([`plan`]): the inputs (files, or folders searched for `.bvh`/`.c3d`), sorted; this task's
-//!    shard (`--shard I/N`: every N-th file; `--shard auto`: the job scheduler's array index, see
+//! 1. **Plan** ([`plan`]): the inputs (files, or folders searched recursively for `.c3d` `.bvh` `.trc`
+//!    `.amc` `.fbx` `.glb` `.gltf` in any letter case, [`is_capture`]; an `.asf` only when named), sorted;
+//!    this task's shard (`--shard I/N`: every N-th file; `--shard auto`: the job scheduler's array index, see
 //!    `values::from_env`); each input's output path ([`output_paths`]): its path below its folder argument,
 //!    with the output extension. **Collisions**: inputs that would write the same output (`nan.bvh` and
 //!    `nan.c3d` → `nan.glb`) each keep their input extension instead (`nan.bvh.glb`, `nan.c3d.glb`); an
@@ -497,6 +498,9 @@ fn collect(root: &Path, path: &Path, out: &mut Vec<(PathBuf, PathBuf)>) -> std::
     Ok(())
 }
 
+/// Whether a folder search takes this file: every input format's extension, any letter case, except
+/// `.asf`: in a folder an ASF is the skeleton that the AMCs beside it are read with, and converted alone it
+/// would add a rest pose per subject that nobody asked for (an ASF named on the command line is converted).
 fn is_capture(p: &Path) -> bool {
     matches!(
         p.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
@@ -540,5 +544,71 @@ mod tests {
         let outs = output_paths(&files, Path::new("out"), "bvh", false);
         assert!(outs[0].is_ok() && outs[1].is_ok());
         assert!(outs[2].as_ref().unwrap_err().contains("would both write"), "{outs:?}");
+    }
+
+    /// What a folder search finds: every input format, in any letter case and in subfolders, in sorted
+    /// order; not an ASF (the skeleton of the AMCs beside it), nor other files. A file named on the command
+    /// line is taken whatever its extension (read by its content).
+    #[test]
+    fn a_folder_search_finds_every_input_format() {
+        let dir = std::env::temp_dir().join(format!("mocapseg-collect-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let names = [
+            "a.c3d",
+            "b.bvh",
+            "c.trc",
+            "d.amc",
+            "d.asf",
+            "e.fbx",
+            "f.glb",
+            "g.gltf",
+            "h.C3D",
+            "i.BVH",
+            "j.Fbx",
+            "k.GLTF",
+            "notes.txt",
+            "readme",
+            "l.bin",
+            "m.usda",
+            "sub/n.trc",
+            "sub/o.AMC",
+        ];
+        for n in names {
+            let p = dir.join(n);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(&p, b"").unwrap();
+        }
+        let mut found = Vec::new();
+        collect(&dir, &dir, &mut found).unwrap();
+        let found: Vec<String> = found
+            .iter()
+            .map(|(base, p)| {
+                assert_eq!(base, &dir);
+                p.strip_prefix(&dir).unwrap().to_string_lossy().into_owned()
+            })
+            .collect();
+        assert_eq!(
+            found,
+            [
+                "a.c3d",
+                "b.bvh",
+                "c.trc",
+                "d.amc",
+                "e.fbx",
+                "f.glb",
+                "g.gltf",
+                "h.C3D",
+                "i.BVH",
+                "j.Fbx",
+                "k.GLTF",
+                "sub/n.trc",
+                "sub/o.AMC"
+            ]
+        );
+        let named = dir.join("d.asf");
+        let mut found = Vec::new();
+        collect(&named, &named, &mut found).unwrap();
+        assert_eq!(found, [(dir.clone(), named)]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

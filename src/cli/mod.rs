@@ -51,8 +51,9 @@ pub enum Command {
     ///
     /// Example: mocapseg segment samples/xia_angry_13_000.bvh --model newton --segments 6 --json
     Segment(SegmentArgs),
-    /// Convert many captures (files or folders, searched for .bvh, .c3d and .trc), every core busy; a bad file
-    /// is reported in one line and the rest go on. Exit 1 if any failed.
+    /// Convert many captures (files, or folders searched recursively for .c3d .bvh .trc .amc .fbx .glb
+    /// .gltf in any letter case; an .asf only when named: in a folder it is the skeleton its AMCs are read
+    /// with), every core busy; a bad file is reported in one line and the rest go on. Exit 1 if any failed.
     ///
     /// Example: mocapseg batch ../mocap-library -o converted --to glb --shard 3/8
     Batch(BatchArgs),
@@ -334,7 +335,9 @@ pub struct AnalysisArgs {
 
 #[derive(Debug, Args)]
 pub struct BatchArgs {
-    /// Files or folders (searched recursively for .bvh, .c3d and .trc).
+    /// Files or folders. A folder is searched recursively for .c3d, .bvh, .trc, .amc, .fbx, .glb and .gltf
+    /// (any letter case); an .asf is converted only when named, since in a folder it is the skeleton its
+    /// AMCs are read with (alone it is a rest pose). Each file is read by its content.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output folder; each input's path below its folder argument is kept.
