@@ -392,7 +392,9 @@ fn at_key_times(
 /// every key time: each key is a frame of the take, and the take's joints there are the file's.
 #[test]
 fn every_source_key_is_a_frame_with_its_value() {
-    let mut cases: Vec<(String, PathBuf, Vec<u8>, Option<&str>, usize)> = Vec::new();
+    /// (what, path, bytes, take, animation index)
+    type Case = (String, PathBuf, Vec<u8>, Option<&'static str>, usize);
+    let mut cases: Vec<Case> = Vec::new();
     if let Some(dir) = shared("gltf") {
         for (file, take, index) in [
             ("khronos_CesiumMan.glb", None, 0),

@@ -390,7 +390,7 @@ pub fn take_read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Option
 }
 
 /// Reads an FBX file's animation stack into a Take: the one named `take`, else the first that moves the
-/// skeleton (see [`pick_stack`]).
+/// skeleton (see the module documentation).
 pub fn read(path: &Path, bytes: &[u8], take: Option<&str>) -> Result<Take> {
     let scene = load(path, bytes)?;
     let nodes: &[ufbx::Ref<ufbx::Node>] = &scene.nodes;
