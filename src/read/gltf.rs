@@ -23,7 +23,8 @@
 //!   from the animation's keyframe times: `1 / step`, where the step is the mean spacing when the
 //!   distinct times (merged within 1 µs) are evenly spaced (every gap within 1 % of the mean), else the
 //!   smallest gap; a rate within 0.01 % of a whole number is rounded to it. When some key lies off that
-//!   grid (more than 0.001 frame from a frame), the step is instead the largest whole fraction of a key gap
+//!   grid (more than 0.001 frame from a frame, and more than f32's precision of its time), the step is
+//!   instead the largest whole fraction of a key gap
 //!   (a gap / k, k up to 60, within the 100-frames-per-key limit) on whose grid every key lies, so that
 //!   every source key is a frame and keeps its value. Frame 0 is the earliest key (its number,
 //!   [`Take::first_frame`], is `1 + round(t0 · rate)`), the last frame the latest key, and every frame is
@@ -716,13 +717,7 @@ impl<'a> Doc<'a> {
                         ),
                     ));
                 }
-                let off = times
-                    .iter()
-                    .filter(|&&t| {
-                        let f = (t - first) * rate;
-                        (f - f.round()).abs() > KEY_SNAP
-                    })
-                    .count();
+                let off = times.iter().filter(|&&t| !on_grid(t, first, rate)).count();
                 if off > 0 {
                     warnings.push(format!("{off} of {} key times are off the {} Hz grid the reader inferred: those frames are interpolated", times.len(), crate::inspect::rate(rate)));
                 }
@@ -1053,9 +1048,7 @@ fn infer_rate(times: &[f64]) -> f64 {
     // Every key on a frame (within the sampler's snap of 1e-3 frames), so that no key's value is lost
     // between frames (issue 25: BrainStem's keys lie off the grid of its smallest gap, and its joints
     // landed 0.6 mm and 0.95 mrad from the source at the source's key times).
-    let hits = |rate: f64| {
-        times.iter().all(|&t| ((t - first) * rate - ((t - first) * rate).round()).abs() <= KEY_SNAP)
-    };
+    let hits = |rate: f64| times.iter().all(|&t| on_grid(t, first, rate));
     if hits(old) {
         return old;
     }
@@ -1081,6 +1074,15 @@ fn infer_rate(times: &[f64]) -> f64 {
         }
     }
     old // no grid holds every key: those keys are interpolated (the caller warns)
+}
+
+/// Whether key time `t` lies on the frame grid of `rate` from `first`: within [`KEY_SNAP`] of a frame (the
+/// sampler then takes the key's value), or within two f32 steps of `t` (a time stored as f32 can be no
+/// nearer: 30 µs at 256 s, where 0.001 of a 120 Hz frame is 8 µs).
+fn on_grid(t: f64, first: f64, rate: f64) -> bool {
+    let f = (t - first) * rate;
+    let seconds = (f - f.round()).abs() / rate;
+    seconds <= KEY_SNAP / rate || seconds <= 2.0 * f64::from(f32::EPSILON) * t.abs().max(first.abs())
 }
 
 /// How far (in frames) a key may lie from a frame and still be that frame's value (the sampler snaps it).
@@ -1164,6 +1166,30 @@ fn percent_decode(uri: &str) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Key times as a file stores them (f32), merged as the reader merges them.
+    fn f32_times(t: impl Iterator<Item = f64>) -> Vec<f64> {
+        let mut v: Vec<f64> = t.map(|t| t as f32 as f64).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|b, a| (*b - *a).abs() < 1e-6);
+        v
+    }
+
+    #[test]
+    fn the_rate_puts_every_key_on_a_frame() {
+        // uniform 24 Hz: 24
+        assert_eq!(infer_rate(&f32_times((0..48).map(|k| k as f64 / 24.0))), 24.0);
+        // Fox's Run: 1/24 s apart but for one gap of 0.2 s: 120 Hz holds them all
+        let run = (0..17).map(|k| k as f64 / 24.0).chain((0..8).map(|k| 16.0 / 24.0 + 0.2 + k as f64 / 24.0));
+        assert_eq!(infer_rate(&f32_times(run)), 120.0);
+        // keys at 0, 0.3, 0.5, 1 s: not 5 Hz (the smallest gap), 10
+        assert_eq!(infer_rate(&f32_times([0.0, 0.3, 0.5, 1.0].into_iter())), 10.0);
+        // ten minutes at 120 Hz stored as f32: its rounding (up to 30 µs) is no reason for a finer grid
+        assert_eq!(infer_rate(&f32_times((0..72_000).map(|k| 300.0 + k as f64 / 120.0))), 120.0);
+        // keys no grid of a gap's fraction holds (0, 1, 1 + 1/π s): the smallest gap, and the caller warns
+        let odd = f32_times([0.0, 1.0, 1.0 + 1.0 / std::f64::consts::PI].into_iter());
+        assert!((infer_rate(&odd) - std::f64::consts::PI).abs() < 1e-5, "{}", infer_rate(&odd));
+    }
 
     #[test]
     fn rates_from_key_times() {
