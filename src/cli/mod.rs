@@ -52,8 +52,9 @@ pub enum Command {
     ///
     /// Example: mocapseg segment samples/xia_angry_13_000.bvh --model newton --segments 6 --json
     Segment(SegmentArgs),
-    /// Convert many captures (files or folders, searched for .bvh, .c3d and .trc), every core busy; a bad file
-    /// is reported in one line and the rest go on. Exit 1 if any failed.
+    /// Convert many captures (files, or folders searched recursively for .c3d .bvh .trc .amc .fbx .glb
+    /// .gltf in any letter case; an .asf only when named: in a folder it is the skeleton its AMCs are read
+    /// with), every core busy; a bad file is reported in one line and the rest go on. Exit 1 if any failed.
     ///
     /// Example: mocapseg batch ../mocap-library -o converted --to glb --shard 3/8
     Batch(BatchArgs),
@@ -246,8 +247,8 @@ pub struct InputArgs {
     /// writers that flag every sample (the residual is then recorded as 0).
     #[arg(long)]
     pub ignore_residual: bool,
-    /// glTF and FBX: the animation (take, FBX animation stack) to read, by name (`inspect` lists them;
-    /// default: the first).
+    /// glTF and FBX: the animation (take, FBX animation stack) to read, by name (`inspect` lists them
+    /// and says which is read; default: glTF's first, FBX's first that moves the skeleton).
     #[arg(long, value_name = "NAME")]
     pub take: Option<String>,
 }
@@ -436,7 +437,9 @@ pub struct AnalysisArgs {
 
 #[derive(Debug, Args)]
 pub struct BatchArgs {
-    /// Files or folders (searched recursively for .bvh, .c3d and .trc).
+    /// Files or folders. A folder is searched recursively for .c3d, .bvh, .trc, .amc, .fbx, .glb and .gltf
+    /// (any letter case); an .asf is converted only when named, since in a folder it is the skeleton its
+    /// AMCs are read with (alone it is a rest pose). Each file is read by its content.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// Output folder; each input's path below its folder argument is kept.
