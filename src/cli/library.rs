@@ -231,7 +231,7 @@ fn export(
             std::fs::create_dir_all(d)?;
         }
         let curves =
-            mocapseg::analysis::error_curves(&take, options, &annotation, super::report::curve_kmax)?;
+            mocapseg::analysis::error_curves(&take, options, &annotation, super::report::curve_ks)?;
         mocapseg::write::report::write_html(&path, &take, &annotation, &curves)?;
         report = Some(rel);
     }
