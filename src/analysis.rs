@@ -804,6 +804,7 @@ fn annotate(
         bodies: Vec::new(),
         whole_body: None,
         warnings: Vec::new(),
+        filled: Vec::new(),
     };
     let mut body_symbols: Vec<Vec<u32>> = Vec::new();
     let mut movement_classes: Vec<Option<Vec<u32>>> = Vec::new();

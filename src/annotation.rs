@@ -32,6 +32,36 @@ pub struct Annotation {
     /// Empty when there were none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<AnalysisWarning>,
+    /// The markers whose gaps `--fill-gaps` filled, each with its filled stretches and how each was filled
+    /// (`crate::fill`): filled samples are not measured ones. Absent when nothing was filled.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub filled: Vec<FilledMarker>,
+}
+
+/// One marker's filled stretches.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct FilledMarker {
+    /// The marker's label.
+    pub marker: String,
+    /// In frame order.
+    pub stretches: Vec<FilledStretch>,
+}
+
+/// Frames `[start, end)`, 0-based, of a marker that were missing and were filled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct FilledStretch {
+    pub start: usize,
+    pub end: usize,
+    /// `start / frame_rate`, seconds.
+    pub start_time: f64,
+    /// `end / frame_rate`, seconds.
+    pub end_time: f64,
+    /// "rigid" (from the marker's rigid body, seen through its other markers: `donors`) or "curve" (a
+    /// cubic curve between the samples on either side).
+    pub method: String,
+    /// The markers that carried a rigid fill.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub donors: Vec<String>,
 }
 
 /// One thing the analysis could not do as asked.
@@ -50,7 +80,8 @@ pub struct AnalysisWarning {
 /// The options that produced an annotation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Settings {
-    /// Cost model: "linear", "newton", "l2", "poly".
+    /// Cost model: "linear", "newton", "l2", "poly"; "none" when nothing was segmented (a document that
+    /// only lists filled gaps).
     pub model: String,
     /// Polynomial degree, for `poly`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -230,6 +261,36 @@ pub struct EpisodeAnnotation {
 /// The current document version.
 pub const VERSION: u32 = 1;
 
+impl Annotation {
+    /// A document with no analysis, for what a take carries without one (filled gaps): model and solver
+    /// "none", no bodies.
+    pub fn without_analysis(frame_rate: f64, frames: usize) -> Annotation {
+        Annotation {
+            version: VERSION,
+            frame_rate,
+            frames,
+            settings: Settings {
+                model: "none".into(),
+                degree: None,
+                solver: "none".into(),
+                segments: None,
+                bound: None,
+                min_len: None,
+                max_len: None,
+                primitives: None,
+                quant_step: None,
+                codebook: None,
+                window: None,
+                threshold: None,
+            },
+            bodies: Vec::new(),
+            whole_body: None,
+            warnings: Vec::new(),
+            filled: Vec::new(),
+        }
+    }
+}
+
 /// The JSON Schema of [`Annotation`], as checked in at `schemas/annotation.schema.json`.
 pub fn schema_json() -> String {
     let schema = schemars::schema_for!(Annotation);
@@ -305,6 +366,17 @@ mod tests {
                 body: Some("Hips".into()),
                 kind: "fallback-bound".into(),
                 message: "Hips: segmented under 0.03 m".into(),
+            }],
+            filled: vec![FilledMarker {
+                marker: "LTOE".into(),
+                stretches: vec![FilledStretch {
+                    start: 3,
+                    end: 5,
+                    start_time: 0.025,
+                    end_time: 5.0 / 120.0,
+                    method: "rigid".into(),
+                    donors: vec!["LHEE".into(), "LANK".into(), "LMT5".into()],
+                }],
             }],
         };
         let text = serde_json::to_string(&doc).unwrap();

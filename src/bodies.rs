@@ -339,6 +339,16 @@ pub fn auto_bodies(take: &Take, tolerance: f64, usable: &[usize]) -> Bodies {
     build_marker_bodies(take, specs, Bodies::default())
 }
 
+/// The marker indices of [`auto_marker_set`]'s groups, largest first (for gap filling, `crate::fill`).
+pub fn auto_marker_groups(
+    markers: &Markers,
+    frames: usize,
+    tolerance: f64,
+    usable: &[usize],
+) -> Vec<Vec<usize>> {
+    auto_groups(markers, frames, tolerance, usable).into_iter().map(|(_, g)| g).collect()
+}
+
 /// [`auto_marker_set`]'s groups: (name, marker indices), largest first.
 fn auto_groups(
     markers: &Markers,

@@ -48,6 +48,9 @@ pub struct MarkerGaps {
     pub missing_frames: usize,
     /// Runs of missing frames as `[start, end)` frame indices.
     pub runs: Vec<[usize; 2]>,
+    /// C3D: frames where it is present with residual 0, the C3D convention for an interpolated (filled)
+    /// point, as `convert --fill-gaps` writes them. 0 for other formats.
+    pub filled_frames: usize,
 }
 
 /// Analog channels in brief.
@@ -80,7 +83,12 @@ pub fn summarise(take: &Take) -> Summary {
                     runs.push([a, take.frames]);
                 }
                 let missing = runs.iter().map(|r| r[1] - r[0]).sum();
-                MarkerGaps { marker: m.labels[k].clone(), missing_frames: missing, runs }
+                let filled_frames = if s.format == Format::C3d {
+                    (0..take.frames).filter(|&f| m.residual(m.index(f, k)) == 0.0).count()
+                } else {
+                    0
+                };
+                MarkerGaps { marker: m.labels[k].clone(), missing_frames: missing, runs, filled_frames }
             })
             .collect()
     });
@@ -170,6 +178,15 @@ pub fn render_text(s: &Summary) -> String {
         let with: Vec<_> = g.iter().filter(|g| g.missing_frames > 0).collect();
         let total: usize = with.iter().map(|g| g.missing_frames).sum();
         let _ = writeln!(o, "  gaps: {} markers with gaps, {} missing samples", with.len(), total);
+        let filled: Vec<_> = g.iter().filter(|g| g.filled_frames > 0).collect();
+        if !filled.is_empty() {
+            let samples: usize = filled.iter().map(|g| g.filled_frames).sum();
+            let _ = writeln!(
+                o,
+                "  filled: {} markers with filled samples (residual 0: interpolated), {samples} samples",
+                filled.len()
+            );
+        }
     }
     if let Some(a) = &s.analog {
         let _ = writeln!(

@@ -2,7 +2,8 @@
 //! episodes, annotated animation out (glTF 2.0 / GLB, USD, BVH, C3D).
 //!
 //! The pipeline's arrows run one way, a module each (see `DESIGN.md`):
-//! `read` (files → [`Take`]) → `bodies` (Take → rigid bodies) → `segment` (costs and solvers) →
+//! `read` (files → [`Take`]) → `bodies` (Take → rigid bodies) → `fill` (gaps filled from the bodies, with
+//! `--fill-gaps`) → `segment` (costs and solvers) →
 //! `understand` (primitives, episodes) → `annotation` → `write` (Take + annotation → files).
 //! Readers know nothing of segmentation; solvers nothing of formats; writers nothing of how a segment was
 //! found.
@@ -16,6 +17,7 @@ pub mod analysis;
 pub mod annotation;
 pub mod bodies;
 pub mod error;
+pub mod fill;
 pub mod inspect;
 pub mod read;
 pub mod segment;

@@ -149,6 +149,7 @@ fn annotation(take: &Take, bodies: Vec<BodyAnnotation>, whole: bool) -> Annotati
         bodies,
         whole_body,
         warnings: Vec::new(),
+        filled: Vec::new(),
     }
 }
 

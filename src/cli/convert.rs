@@ -7,12 +7,20 @@ use super::{ConvertArgs, print_warnings};
 
 pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     args.read.check()?;
+    args.fill.check()?;
     let analysis = args.analysis.options(false)?;
     mocapseg::write::check_not_input(&args.input, &args.output)?;
-    let take = args.read.load(&args.input)?;
+    let mut take = args.read.load(&args.input)?;
     args.read.check_format(&args.input, take.source.format)?;
     args.analysis.check_format(&args.input, take.source.format)?;
-    let (options, notes) = annotate(&take, &args.input, analysis.as_ref())?;
+    args.fill.check_format(&args.input, take.source.format)?;
+    // filled before the analysis, which then sees the filled samples as data
+    let filled = args.fill.apply(&mut take, &args.input);
+    let (mut options, mut notes) = annotate(&take, &args.input, analysis.as_ref())?;
+    if let Some((filled, fill_notes)) = filled {
+        super::fill::annotate(&mut options, &take, filled);
+        notes.extend(fill_notes);
+    }
     mocapseg::write::write_any(&take, &args.output, &options)?;
     // printed once the output is written: a refusal is its one line, without the warnings that led to it
     print_warnings(&take, &args.input);

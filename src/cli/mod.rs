@@ -9,6 +9,7 @@
 mod batch;
 mod convert;
 mod episodes;
+mod fill;
 mod inspect;
 mod report;
 mod segment;
@@ -244,6 +245,8 @@ pub struct ConvertArgs {
     pub read: InputArgs,
     #[command(flatten)]
     pub analysis: AnalysisArgs,
+    #[command(flatten)]
+    pub fill: fill::FillArgs,
 }
 
 #[derive(Debug, Args)]
@@ -257,6 +260,8 @@ pub struct SegmentArgs {
     pub analysis: AnalysisArgs,
     #[command(flatten)]
     pub read: InputArgs,
+    #[command(flatten)]
+    pub fill: fill::FillArgs,
 }
 
 /// What to find in a take (shared by `segment` and `convert`).

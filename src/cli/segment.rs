@@ -18,16 +18,26 @@ use super::{AnalysisArgs, SegmentArgs, print_warnings, usage};
 
 pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
     args.read.check()?;
+    args.fill.check()?;
     let options = args.analysis.options(true)?.context("no analysis asked")?;
-    let (annotation, timings) = if is_signal(&args.input) {
+    let mut filled = None;
+    let (mut annotation, timings) = if is_signal(&args.input) {
+        if args.fill.fill_gaps {
+            return Err(usage(format!(
+                "--fill-gaps applies to marker files (C3D, TRC); {} is a signal",
+                args.input.display()
+            )));
+        }
         args.analysis.check_signal(&args.input)?;
         let signal = mocapseg::segment::signal_io::read_signal(&args.input)?;
         let rate = args.analysis.rate.unwrap_or(1.0);
         analysis::analyse_signal(&signal, rate, &options)?
     } else {
-        let take = args.read.load(&args.input)?;
+        let mut take = args.read.load(&args.input)?;
         args.read.check_format(&args.input, take.source.format)?;
         args.analysis.check_format(&args.input, take.source.format)?;
+        args.fill.check_format(&args.input, take.source.format)?;
+        filled = args.fill.apply(&mut take, &args.input);
         // warnings printed once the analysis is done: a refusal is its one line
         match analysis::analyse_take(&take, &options) {
             Ok((annotation, timings)) => {
@@ -43,6 +53,12 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
             Err(e) => return Err(e.into()),
         }
     };
+    if let Some((filled, notes)) = filled {
+        for n in notes {
+            eprintln!("mocapseg: warning: {n}");
+        }
+        annotation.filled = filled;
+    }
     if args.json {
         super::emit(&serde_json::to_string_pretty(&annotation)?)?;
     } else {

@@ -1911,6 +1911,7 @@ mod tests {
                 }],
             }),
             warnings: Vec::new(),
+            filled: Vec::new(),
         }
     }
 

@@ -492,6 +492,7 @@ mod tests {
                 .collect(),
             whole_body: None,
             warnings: Vec::new(),
+            filled: Vec::new(),
         }
     }
 

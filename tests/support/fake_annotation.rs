@@ -177,5 +177,6 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
         bodies: annotated,
         whole_body: Some(SequenceAnnotation { intervals, symbols, labels, episodes, activities }),
         warnings: Vec::new(),
+        filled: Vec::new(),
     }
 }
