@@ -159,11 +159,17 @@ pub fn fill_gaps(take: &mut Take, max_gap: f64) -> FillReport {
     }
     let mut pos = vec![[f64::NAN; 3]; frames * n];
     let mut valid = vec![false; frames * n];
+    let mut trusted = vec![false; frames * n];
     for i in 0..frames * n {
         let p = markers.position(i);
         if markers.residual(i) >= 0.0 && p.iter().all(|c| c.is_finite()) {
             valid[i] = true;
-            pos[i] = [p[0] as f64, p[1] as f64, p[2] as f64];
+            // A sample at exactly (0, 0, 0) is measured as the file says, but some writers mark gaps that
+            // way: it carries no fill.
+            if p != [0.0; 3] {
+                trusted[i] = true;
+                pos[i] = [p[0] as f64, p[1] as f64, p[2] as f64];
+            }
         }
     }
     let seen: Vec<bool> = (0..n).map(|m| (0..frames).any(|f| valid[f * n + m])).collect();
@@ -177,7 +183,7 @@ pub fn fill_gaps(take: &mut Take, max_gap: f64) -> FillReport {
             body_of[m] = b;
         }
     }
-    let data = Data { frames, n, pos, valid, body_of, usable, rate: take.frame_rate };
+    let data = Data { frames, n, pos, valid, trusted, body_of, usable, rate: take.frame_rate };
     let longest = if max_gap.is_finite() && take.frame_rate > 0.0 {
         (max_gap * take.frame_rate + 1e-9).floor().max(0.0) as usize
     } else {
@@ -197,23 +203,15 @@ pub fn fill_gaps(take: &mut Take, max_gap: f64) -> FillReport {
                 });
                 continue;
             }
-            let donors = data.donors(m, a, b);
-            let (method, points) = match rigid_fill(&data, m, a, b, &donors) {
-                Some(points) => (FillMethod::Rigid, points),
-                None => match curve_fill(&data, m, a, b) {
-                    Some(points) => (FillMethod::Curve, points),
-                    None => {
-                        report.unfilled.push(Unfilled {
-                            marker: m,
-                            start: a,
-                            end: b,
-                            reason: "no source spans it (at the take's edge, and no body sees it)",
-                        });
-                        continue;
-                    }
-                },
+            let Some((method, donors, points)) = best_fill(&data, m, a, b) else {
+                report.unfilled.push(Unfilled {
+                    marker: m,
+                    start: a,
+                    end: b,
+                    reason: "no source spans it (at the take's edge, and no body sees it)",
+                });
+                continue;
             };
-            let donors = if method == FillMethod::Rigid { donors } else { Vec::new() };
             report.filled.push(Filled { marker: m, start: a, end: b, method, donors });
             fills.push((m, a, points));
         }
@@ -239,7 +237,10 @@ struct Data {
     frames: usize,
     n: usize,
     pos: Vec<[f64; 3]>,
+    /// Measured (what the gaps are runs of the opposite of).
     valid: Vec<bool>,
+    /// Measured and not at exactly (0, 0, 0): what a fill may stand on.
+    trusted: Vec<bool>,
     /// Each marker's automatic body (usize::MAX: none).
     body_of: Vec<usize>,
     usable: Vec<usize>,
@@ -250,7 +251,7 @@ impl Data {
     #[inline]
     fn get(&self, f: usize, m: usize) -> Option<Vector3<f64>> {
         let i = f * self.n + m;
-        self.valid[i].then(|| Vector3::from(self.pos[i]))
+        self.trusted[i].then(|| Vector3::from(self.pos[i]))
     }
 
     /// A marker's gaps `[a, b)`: every run of missing frames, at the take's edges too, unless it is never
@@ -280,25 +281,42 @@ impl Data {
         (a.checked_sub(1), (b < self.frames).then_some(b))
     }
 
+    /// Stretches `[a', b')` of `len` frames beside the gap `[a, b)` (two before it and two after it, the
+    /// nearest first), where the marker was seen from the frame before to the frame after: where a source
+    /// can be tried against the truth.
+    fn trials(&self, m: usize, a: usize, b: usize, len: usize) -> Vec<(usize, usize)> {
+        let seen = |lo: usize, hi: usize| (lo..=hi).all(|f| self.trusted[f * self.n + m]);
+        let mut out = Vec::new();
+        for k in 0..2 {
+            let shift = k * len;
+            // before: [a - 1 - len - shift, a - 1 - shift), anchors one frame either side
+            if a >= len + shift + 2 && seen(a - len - shift - 2, a - 1 - shift) {
+                out.push((a - 1 - len - shift, a - 1 - shift));
+            }
+            if b + len + shift + 1 < self.frames && seen(b + shift, b + len + shift + 1) {
+                out.push((b + 1 + shift, b + 1 + len + shift));
+            }
+        }
+        out
+    }
+
     /// Donors for marker `m`'s gap `[a, b)`: markers seen on every frame from the anchor before to the
-    /// anchor after, whose distance to `m` stays within [`DONOR_SD`] near the gap; the body's own markers
-    /// first, then the most rigid others, at most [`MAX_DONORS`].
-    fn donors(&self, m: usize, a: usize, b: usize) -> Vec<usize> {
+    /// anchor after, ranked two ways, at most [`MAX_DONORS`] each: near the gap (the body's own markers
+    /// first, then the others whose distance to `m` varies least within a window beside the gap, each
+    /// within [`DONOR_SD`]), and over the whole take (the distance's standard deviation wherever both were
+    /// seen, as a person picking donors would judge them).
+    fn donors(&self, m: usize, a: usize, b: usize) -> (Vec<usize>, Vec<usize>) {
         let (left, right) = self.anchors(a, b);
         let lo = left.unwrap_or(a);
         let hi = right.unwrap_or(b - 1);
         let window = ((0.5 * self.rate).round() as usize).max(b - a).max(5);
         let near: Vec<usize> = (a.saturating_sub(window)..a)
             .chain(b..(b + window).min(self.frames))
-            .filter(|&f| self.valid[f * self.n + m])
+            .filter(|&f| self.trusted[f * self.n + m])
             .collect();
-        let mut scored: Vec<(bool, f64, usize)> = Vec::new();
-        for &d in &self.usable {
-            if d == m || !(lo..=hi).all(|f| self.valid[f * self.n + d]) {
-                continue;
-            }
+        let sd = |d: usize, frames: &mut dyn Iterator<Item = usize>| -> Option<f64> {
             let (mut k, mut s1, mut s2) = (0usize, 0.0, 0.0);
-            for &f in &near {
+            for f in frames {
                 if let (Some(p), Some(q)) = (self.get(f, m), self.get(f, d)) {
                     let dist = (p - q).norm();
                     k += 1;
@@ -306,19 +324,107 @@ impl Data {
                     s2 += dist * dist;
                 }
             }
-            if k < 3 {
+            (k >= 3).then(|| {
+                let mean = s1 / k as f64;
+                (s2 / k as f64 - mean * mean).max(0.0).sqrt()
+            })
+        };
+        let mut local: Vec<(bool, f64, usize)> = Vec::new();
+        let mut whole: Vec<(f64, usize)> = Vec::new();
+        for &d in &self.usable {
+            if d == m || !(lo..=hi).all(|f| self.trusted[f * self.n + d]) {
                 continue;
             }
-            let mean = s1 / k as f64;
-            let sd = (s2 / k as f64 - mean * mean).max(0.0).sqrt();
-            if sd <= DONOR_SD {
+            if let Some(v) = sd(d, &mut near.iter().copied())
+                && v <= DONOR_SD
+            {
                 let own = self.body_of[m] != usize::MAX && self.body_of[d] == self.body_of[m];
-                scored.push((!own, sd, d));
+                local.push((!own, v, d));
+            }
+            if let Some(v) = sd(d, &mut (0..self.frames)) {
+                whole.push((v, d));
             }
         }
-        scored.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
-        scored.into_iter().take(MAX_DONORS).map(|s| s.2).collect()
+        local.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
+        whole.sort_by(|x, y| x.0.total_cmp(&y.0));
+        (
+            local.into_iter().take(MAX_DONORS).map(|s| s.2).collect(),
+            whole.into_iter().take(MAX_DONORS).map(|s| s.1).collect(),
+        )
     }
+}
+
+/// The best fill of marker `m`'s gap `[a, b)`: of the curve and rigid fills from several donor sets (the
+/// best 3, 4, ... of either ranking of [`Data::donors`], and every 3 of the best 5 near the gap), the one
+/// that rebuilds best the stretches of the same length beside the gap where the marker was seen
+/// ([`Data::trials`]): the source is chosen on the take's own truth. Without such a stretch, the rigid
+/// fill from the most donors near the gap, else the curve.
+fn best_fill(data: &Data, m: usize, a: usize, b: usize) -> Option<(FillMethod, Vec<usize>, Vec<[f64; 3]>)> {
+    let (local, whole) = data.donors(m, a, b);
+    let mut candidates: Vec<Option<Vec<usize>>> = Vec::new();
+    let mut add = |c: Vec<usize>| {
+        let mut key = c.clone();
+        key.sort_unstable();
+        let seen = candidates.iter().flatten().any(|d| {
+            let mut k = d.clone();
+            k.sort_unstable();
+            k == key
+        });
+        if !seen {
+            candidates.push(Some(c));
+        }
+    };
+    for k in (3..=local.len()).rev() {
+        add(local[..k].to_vec());
+    }
+    for k in (3..=whole.len()).rev() {
+        add(whole[..k].to_vec());
+    }
+    let top = &local[..local.len().min(5)];
+    for i in 0..top.len() {
+        for j in i + 1..top.len() {
+            for k in j + 1..top.len() {
+                add(vec![top[i], top[j], top[k]]);
+            }
+        }
+    }
+    candidates.push(None);
+    let fill = |c: Option<&[usize]>, a: usize, b: usize| match c {
+        Some(d) => rigid_fill(data, m, a, b, d),
+        None => curve_fill(data, m, a, b),
+    };
+    // Trials as long as the gap; where the take has none, shorter ones still say which source is better.
+    let mut trials = Vec::new();
+    let mut len = b - a;
+    while trials.is_empty() && len >= 2 {
+        trials = data.trials(m, a, b, len);
+        len /= 2;
+    }
+    let mut scored: Vec<(f64, usize)> = Vec::new();
+    for (ci, c) in candidates.iter().enumerate() {
+        let (mut sum, mut count) = (0.0, 0usize);
+        for &(ta, tb) in &trials {
+            if let Some(trial) = fill(c.as_deref(), ta, tb) {
+                for (f, p) in (ta..tb).zip(&trial) {
+                    if let Some(q) = data.get(f, m) {
+                        sum += (Vector3::from(*p) - q).norm_squared();
+                        count += 1;
+                    }
+                }
+            }
+        }
+        // a source that cannot be tried beside the gap ranks after those that can, in the order above
+        scored.push((if count > 0 { (sum / count as f64).sqrt() } else { f64::INFINITY }, ci));
+    }
+    scored.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    scored.into_iter().find_map(|(_, ci)| {
+        let c = candidates[ci].as_deref();
+        let points = fill(c, a, b)?;
+        Some(match c {
+            Some(d) => (FillMethod::Rigid, d.to_vec(), points),
+            None => (FillMethod::Curve, Vec::new(), points),
+        })
+    })
 }
 
 /// A pose `x -> r x + t` that takes the weighted points `from` onto `to` in the least-squares sense
