@@ -230,3 +230,40 @@ fn filled_samples_are_flagged_in_every_output_and_nothing_changes_by_default() {
     let seg: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(seg.get("filled").is_none());
 }
+
+/// Missing samples of a C3D file.
+fn missing(path: &std::path::Path) -> usize {
+    let t = open(path, &ReadOptions::default()).unwrap();
+    let k = t.markers.as_ref().unwrap();
+    (0..t.frames * k.count()).filter(|&i| k.residual(i) < 0.0).count()
+}
+
+#[test]
+fn batch_fills_marker_files_and_a_run_without_the_option_redoes_them() {
+    let d = tmp("batch");
+    let input = sample("c3dorg-s03_gait-pig.c3d");
+    let out = d.join("o");
+    let batch = |fill: bool| {
+        let mut c = bin();
+        c.arg("batch")
+            .arg(&input)
+            .arg(sample("xia_angry_13_000.bvh"))
+            .arg("-o")
+            .arg(&out)
+            .args(["--to", "c3d"]);
+        if fill {
+            c.arg("--fill-gaps");
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    // files given one by one keep their parent folder under the output
+    let written = out.join("samples").join("c3dorg-s03_gait-pig.c3d");
+    batch(true);
+    let (before, filled) = (missing(&input), missing(&written));
+    assert!(filled < before, "batch --fill-gaps filled nothing: {filled} of {before} missing");
+    assert!(out.join("samples/xia_angry_13_000.c3d").exists(), "the skeleton file was not converted");
+    // the manifest knows the outputs were filled: without the option they are redone, with their gaps
+    batch(false);
+    assert_eq!(missing(&written), before);
+}

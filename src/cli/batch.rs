@@ -89,6 +89,7 @@ struct FileReport {
 
 pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     args.read.check()?;
+    args.fill.check()?;
     let analysis = args.analysis.options(false)?;
     if args.analysis.rate.is_some() {
         return Err(usage("--rate applies to CSV/NPY signals; batch reads captures, which state their rate"));
@@ -262,7 +263,9 @@ fn convert_one(
     let result = (|| -> anyhow::Result<(Status, Option<String>)> {
         let out = out.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
         mocapseg::write::check_not_input(input, out)?;
-        let take = args.read.load(input)?;
+        let mut take = args.read.load(input)?;
+        // a folder mixes formats: a skeleton, which has no gaps, is converted as it is
+        let filled = args.fill.apply(&mut take, input);
         report.bytes = input_len;
         report.warnings = path_warnings(&take, input);
         let (status, reason) = classify(&take);
@@ -270,8 +273,12 @@ fn convert_one(
         if strict && status != Status::Ok {
             anyhow::bail!("{}: --strict: {}: {}", input.display(), status.name(), reason.unwrap_or_default());
         }
-        let (write_options, notes) = super::convert::annotate(&take, input, analysis)?;
+        let (mut write_options, notes) = super::convert::annotate(&take, input, analysis)?;
         report.warnings.extend(notes);
+        if let Some((filled, fill_notes)) = filled {
+            super::fill::annotate(&mut write_options, &take, filled);
+            report.warnings.extend(fill_notes);
+        }
         if strict && let Some(w) = report.warnings.first() {
             let n = report.warnings.len();
             anyhow::bail!(
@@ -363,7 +370,14 @@ fn summary(reports: &[FileReport], seconds: f64) -> String {
 /// What decides whether an output is up to date besides its input: the version, the output format and
 /// every reading and analysis option (not `--jobs`, `--json`, `--shard`, `--force`).
 fn options_fingerprint(args: &BatchArgs) -> String {
-    format!("mocapseg {} --to {} {:?} {:?}", env!("CARGO_PKG_VERSION"), args.to, args.read, args.analysis)
+    let fill = if args.fill.fill_gaps { format!(" {:?}", args.fill) } else { String::new() };
+    format!(
+        "mocapseg {} --to {} {:?} {:?}{fill}",
+        env!("CARGO_PKG_VERSION"),
+        args.to,
+        args.read,
+        args.analysis
+    )
 }
 
 /// The manifest: what earlier runs into this output folder did, one JSON line per finished file, appended

@@ -15,7 +15,8 @@ pub struct FillArgs {
     /// Fill marker gaps (C3D, TRC) up to --max-gap: from the marker's rigid body seen through its other
     /// markers (rigid), else a cubic curve between the samples on either side (curve). Filled samples get
     /// residual 0 in C3D and are listed, with their method, in the output's annotation; longer gaps stay
-    /// gaps, with a warning. Segmentation sees the filled samples as data.
+    /// gaps, with a warning. Segmentation sees the filled samples as data. In `batch`, skeleton files are
+    /// converted as they are.
     ///
     /// Example: mocapseg convert samples/c3dorg-s03_gait-pig.c3d -o filled.c3d --fill-gaps
     #[arg(long)]

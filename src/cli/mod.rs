@@ -374,6 +374,8 @@ pub struct BatchArgs {
     pub analysis: AnalysisArgs,
     #[command(flatten)]
     pub read: InputArgs,
+    #[command(flatten)]
+    pub fill: fill::FillArgs,
 }
 
 /// Parses the arguments and runs the subcommand.
