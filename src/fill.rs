@@ -4,19 +4,24 @@
 //!
 //! A Take → Take step between `bodies` (whose automatic grouping says which markers move together) and
 //! `segment` (which, with `--fill-gaps`, sees the filled samples as data). For each gap of a marker up to
-//! `max_gap` seconds long, the best source the take has, in this order:
+//! `max_gap` seconds long, the sources the take has:
 //! - **rigid** ([`FillMethod::Rigid`]): the marker's body seen through at least 3 other markers that are
-//!   visible over the whole gap and both its edges. Its donors are the body's other markers (from
-//!   [`bodies::auto_marker_groups`]), then, where the body has too few, the markers that stay most rigid
-//!   with it near the gap. Each frame's pose of the donors relative to the frame before the gap is a
-//!   weighted Kabsch fit; the marker's position in that moving frame is carried from the frame before the
-//!   gap and from the frame after it, blended linearly across the gap (Vicon's rigid-body fill, with the
-//!   donors chosen from the data rather than by a person). A gap at the take's start or end is carried
-//!   from its one side.
+//!   visible over the whole gap and both its edges. Donors are ranked two ways: near the gap (the body's
+//!   other markers from [`bodies::auto_marker_groups`] first, then the markers whose distance to it varies
+//!   least beside the gap) and over the whole take. Each frame's pose of the donors relative to the frame
+//!   before the gap is a weighted Kabsch fit; the marker's position in that moving frame is carried from
+//!   the frame before the gap and from the frame after it, blended linearly across the gap (Vicon's
+//!   rigid-body fill, with the donors chosen from the data rather than by a person). A gap at the take's
+//!   start or end is carried from its one side.
 //! - **curve** ([`FillMethod::Curve`]): a cubic Hermite curve between the samples on either side, with
 //!   the slopes of local quadratic fits: for a lone marker, or a body blind at that time.
-//! - otherwise (longer than `max_gap`, or no source spans it) it stays a gap, listed in
-//!   [`FillReport::unfilled`] for the caller to warn about.
+//!
+//! The best source is chosen on the take's own truth ([`best_fill`]): the curve and the rigid fills from
+//! several donor sets each rebuild stretches of the gap's length just before and after it, where the
+//! marker was seen, and the one with the least error fills the gap. Otherwise (longer than `max_gap`, or no
+//! source spans it) a gap stays a gap, listed in [`FillReport::unfilled`] for the caller to warn about.
+//! The constants below were chosen on c3dorg-s03_gait-pig and cmu_85_02 (`scripts/measure_fill.py`
+//! reports the other takes apart).
 //!
 //! A filled sample gets residual 0 (the C3D convention for an interpolated point) and camera mask 0; the
 //! fill reads only measured samples, never another fill. Model outputs (C3D angles, forces, ...) are
