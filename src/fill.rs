@@ -16,7 +16,7 @@
 //! - **curve** ([`FillMethod::Curve`]): a cubic Hermite curve between the samples on either side, with
 //!   the slopes of local quadratic fits: for a lone marker, or a body blind at that time.
 //!
-//! The best source is chosen on the take's own truth ([`best_fill`]): the curve and the rigid fills from
+//! The best source is chosen on the take's own truth (`best_fill`): the curve and the rigid fills from
 //! several donor sets each rebuild stretches of the gap's length just before and after it, where the
 //! marker was seen, and the one with the least error fills the gap. Otherwise (longer than `max_gap`, or no
 //! source spans it) a gap stays a gap, listed in [`FillReport::unfilled`] for the caller to warn about.
