@@ -2,8 +2,11 @@
 //! episodes, annotated animation out (glTF 2.0 / GLB, USD, BVH, C3D).
 //!
 //! The pipeline's arrows run one way, a module each (see `DESIGN.md`):
-//! `read` (files → [`Take`]) → `bodies` (Take → rigid bodies) → `segment` (costs and solvers) →
-//! `understand` (primitives, episodes) → `annotation` → `write` (Take + annotation → files).
+//! `read` (files → [`Take`]) → `bodies` (Take → rigid bodies) → `fill` (gaps filled from the bodies, with
+//! `--fill-gaps`) → `segment` (costs and solvers) →
+//! `understand` (primitives, episodes, activities) → `annotation` → `write` (Take + annotation → files);
+//! across takes, `library` (per-take summaries → one vocabulary of motions), with `humanoid` naming every
+//! take's bodies as the parts of one canonical humanoid.
 //! Readers know nothing of segmentation; solvers nothing of formats; writers nothing of how a segment was
 //! found.
 //!
@@ -16,6 +19,7 @@ pub mod analysis;
 pub mod annotation;
 pub mod bodies;
 pub mod error;
+pub mod fill;
 pub mod humanoid;
 pub mod inspect;
 pub mod library;

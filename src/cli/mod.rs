@@ -9,6 +9,7 @@
 mod batch;
 mod convert;
 mod episodes;
+mod fill;
 mod inspect;
 mod library;
 mod report;
@@ -347,6 +348,8 @@ pub struct ConvertArgs {
     pub read: InputArgs,
     #[command(flatten)]
     pub analysis: AnalysisArgs,
+    #[command(flatten)]
+    pub fill: fill::FillArgs,
 }
 
 #[derive(Debug, Args)]
@@ -360,6 +363,8 @@ pub struct SegmentArgs {
     pub analysis: AnalysisArgs,
     #[command(flatten)]
     pub read: InputArgs,
+    #[command(flatten)]
+    pub fill: fill::FillArgs,
 }
 
 /// What to find in a take (shared by `segment` and `convert`).
@@ -474,6 +479,8 @@ pub struct BatchArgs {
     pub analysis: AnalysisArgs,
     #[command(flatten)]
     pub read: InputArgs,
+    #[command(flatten)]
+    pub fill: fill::FillArgs,
 }
 
 /// Parses the arguments and runs the subcommand.

@@ -1919,6 +1919,7 @@ mod tests {
                 }],
             }),
             warnings: Vec::new(),
+            filled: Vec::new(),
         }
     }
 

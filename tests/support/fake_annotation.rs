@@ -178,5 +178,6 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
         bodies: annotated,
         whole_body: Some(SequenceAnnotation { intervals, symbols, labels, episodes, activities }),
         warnings: Vec::new(),
+        filled: Vec::new(),
     }
 }
