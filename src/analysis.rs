@@ -1,24 +1,31 @@
-//! The analysis pipeline, end to end: a Take (or a plain signal) → rigid bodies → optimal segmentation per
-//! body → motion primitives → episodes → the [`Annotation`] document. This is the one module that knows
-//! every stage; each stage knows only the one before it. No file formats here: readers made the Take,
-//! writers take the Annotation.
+//! The analysis pipeline, end to end: a Take (or a plain signal) → rigid bodies (`bodies`) → optimal
+//! segmentation per body (`segment`, bodies in parallel) → each body's primitives
+//! (`understand::body_primitives`) → the whole body's activities and episodes (`understand::whole_body`)
+//! and floor contacts (`understand::contacts`) → the [`Annotation`] document; and, for a library, the
+//! take's summary ([`summarise`], `library::summary`). This is the one module that knows every stage; each
+//! stage knows only the one before it, and the understanding itself lives in `understand`. No file formats
+//! here: readers made the Take, writers take the Annotation.
 
 use std::time::Instant;
 
 use crate::annotation::{
-    AnalysisWarning, Annotation, BodyAnnotation, ContactAnnotation, EpisodeAnnotation, SegmentAnnotation,
-    SequenceAnnotation, Settings, VERSION,
+    AnalysisWarning, Annotation, BodyAnnotation, ContactAnnotation, SegmentAnnotation, Settings, VERSION,
 };
 use crate::bodies::{self, BodyKind, MarkerSet, RigidBody};
 use crate::library::summary::TakeSummary;
 use crate::segment::cost::{Constraints, Cost};
 use crate::segment::signal::{L2, Poly, Signal};
 use crate::segment::{self, Model, Request, Segmentation, Solver};
-use crate::understand::episodes::{self as ve, VotingExperts};
+use crate::understand::body_primitives::{
+    Layout, PlainLabeller, by_words, fit_quantizer, peak_speed, primitive_vector, stroke_primitives,
+};
+use crate::understand::contacts;
+use crate::understand::episodes::VotingExperts;
 use crate::understand::primitives::{self, Labeller, Quantizer};
 use crate::understand::strokes;
 use crate::understand::vocabulary::{self, RotationLabeller};
-use crate::understand::{activities, contacts, cycles};
+use crate::understand::whole_body;
+pub use crate::understand::whole_body::{CONSENSUS_SECONDS, WholeBodyEpisodes};
 use crate::{Error, Result, Take};
 
 /// The cost model, by its command-line name.
@@ -100,38 +107,6 @@ pub struct Options {
     /// How the whole body's episodes are found (with `episodes`).
     pub whole_body: WholeBodyEpisodes,
 }
-
-/// How the whole-body episodes are found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum WholeBodyEpisodes {
-    /// Cuts that the bodies' own episodes agree on: a frame where at least a quarter of the bodies with
-    /// any episode cut (and at least two) cut within ±[`CONSENSUS_SECONDS`]; the strongest such frame of a
-    /// neighbourhood wins. Measured on real takes (`scripts/measure_understanding.py`), Voting Experts over
-    /// the whole-body tuples finds no cut at all: nearly every tuple of per-body symbols is new, so there
-    /// is no repeated vocabulary to vote with.
-    Consensus,
-    /// Cycles of each activity's leading body ([`cycles`]): one step, one jumping jack; ids shared by
-    /// the repeats of a movement.
-    #[default]
-    Cycles,
-    /// Voting Experts over the whole-body symbol sequence (one symbol per distinct tuple of body symbols).
-    Tuples,
-}
-
-impl WholeBodyEpisodes {
-    /// Parses `cycles`, `consensus` or `tuples`.
-    pub fn parse(name: &str) -> Result<WholeBodyEpisodes> {
-        match name {
-            "cycles" => Ok(WholeBodyEpisodes::Cycles),
-            "consensus" => Ok(WholeBodyEpisodes::Consensus),
-            "tuples" => Ok(WholeBodyEpisodes::Tuples),
-            _ => Err(Error::Invalid(format!("--whole-body {name}: expected cycles, consensus or tuples"))),
-        }
-    }
-}
-
-/// How near (seconds) two bodies' episode cuts must be to count as the same whole-body cut.
-pub const CONSENSUS_SECONDS: f64 = 0.1;
 
 /// Tolerance (metres, standard deviation of a pairwise distance) of the automatic marker grouping.
 pub const AUTO_GROUP_TOLERANCE: f64 = 0.01;
@@ -776,66 +751,13 @@ fn request(options: &Options, frames: usize) -> Request {
     Request { solver: options.solver, constraints: Constraints::new(min_len, options.max_len) }
 }
 
-/// The primitive parameter vector of a segment and the names of its dimensions.
-///
-/// newton: `omega` (rad/frame at the segment's start), `tau` (rad/frame²), the rotation axis, `duration`
-/// (frames), with the sign made canonical: the plane fit's axis has no preferred sign, so (ω, τ, axis) and
-/// (−ω, −τ, −axis) are the same motion; the one whose mean angular velocity ω + ½τd is ≥ 0 is kept.
-/// Other models: their parameters averaged over markers/channels per coordinate, then `duration`.
-fn primitive_vector(model: ModelChoice, params: &[f64], duration: usize) -> (Vec<f64>, Vec<&'static str>) {
-    let d = duration as f64;
+/// The parameter layout of a model's segments.
+fn layout(model: ModelChoice) -> Layout {
     match model {
-        ModelChoice::Newton | ModelChoice::NewtonDirect if params.len() >= 5 => {
-            let (mut w, mut tau) = (params[0], params[1]);
-            let mut axis = [params[2], params[3], params[4]];
-            if w + 0.5 * tau * d < 0.0 {
-                w = -w;
-                tau = -tau;
-                axis = axis.map(|a| -a);
-            }
-            (
-                vec![w, tau, axis[0], axis[1], axis[2], d],
-                vec!["omega", "tau", "axis_x", "axis_y", "axis_z", "duration"],
-            )
-        }
-        ModelChoice::Translation if params.len() >= 6 => (
-            vec![params[0], params[1], params[2], params[3], params[4], params[5], d],
-            vec!["vx", "vy", "vz", "ax", "ay", "az", "duration"],
-        ),
-        ModelChoice::Linear => {
-            // per-marker velocity (3 per marker): the mean velocity vector and the mean speed
-            let m = (params.len() / 3).max(1);
-            let mut v = [0.0; 3];
-            let mut speed = 0.0;
-            for c in params.chunks(3) {
-                for k in 0..c.len() {
-                    v[k] += c[k] / m as f64;
-                }
-                speed += c.iter().map(|x| x * x).sum::<f64>().sqrt() / m as f64;
-            }
-            (vec![v[0], v[1], v[2], speed, d], vec!["vx", "vy", "vz", "speed", "duration"])
-        }
-        _ => {
-            let mean = if params.is_empty() { 0.0 } else { params.iter().sum::<f64>() / params.len() as f64 };
-            (vec![mean, d], vec!["level", "duration"])
-        }
-    }
-}
-
-/// Labels for models other than newton: the body and a few words on the motion.
-struct PlainLabeller {
-    body: String,
-}
-
-impl Labeller for PlainLabeller {
-    fn label(&self, names: &[&str], values: &[f64]) -> String {
-        let get = |n: &str| names.iter().position(|&x| x == n).and_then(|i| values.get(i)).copied();
-        let phrase = match (get("speed"), get("level"), get("duration")) {
-            (Some(s), _, Some(d)) => format!("moves {:.4} m/frame for {:.0} frames", s, d),
-            (_, Some(l), Some(d)) => format!("at {:.3} for {:.0} frames", l, d),
-            _ => primitives::generic_label(names, values),
-        };
-        vocabulary::body_phrase(&self.body, &phrase)
+        ModelChoice::Newton | ModelChoice::NewtonDirect => Layout::Newton,
+        ModelChoice::Translation => Layout::Translation,
+        ModelChoice::Linear => Layout::Linear,
+        _ => Layout::Other,
     }
 }
 
@@ -931,7 +853,7 @@ fn annotate(
             let mut vectors = Vec::with_capacity(s.segments.len());
             let mut dims: Vec<&str> = Vec::new();
             for g in &s.segments {
-                let (v, n) = primitive_vector(body_model, &g.params, g.end - g.start);
+                let (v, n) = primitive_vector(layout(body_model), &g.params, g.end - g.start);
                 vectors
                     .push(v.into_iter().map(|x| if x.is_finite() { x } else { 0.0 }).collect::<Vec<f64>>());
                 dims = n;
@@ -994,257 +916,28 @@ fn annotate(
         if options.primitives.is_none() {
             return Err(Error::Invalid("episodes need primitives (a quantizer)".into()));
         }
-        // Activities first: they read the segments' movement classes, not the episodes, and cycles read
-        // the activities.
-        let mut classed = out.bodies.clone();
-        for (body, classes) in classed.iter_mut().zip(&movement_classes) {
-            if let Some(classes) = classes {
-                for (g, &c) in body.segments.iter_mut().zip(classes) {
-                    g.symbol = Some(c);
-                }
-            }
-        }
-        let mut activities = activities::activities(&classed, &[], frames, frame_rate, &Default::default());
-        let spans: Vec<(usize, usize)> = activities.iter().map(|a| (a.start, a.end)).collect();
-        let min_frames = ((cycles::MIN_SECONDS * frame_rate).round() as usize).max(1);
-        let by_strokes = matches!(options.primitives, Some(Quantizer::Strokes));
-        let mut window_used = None;
-        let mut threshold_used = None;
-        for (b, (body, (symbols, labels))) in
-            out.bodies.iter_mut().zip(body_symbols.iter().zip(&body_labels)).enumerate()
-        {
-            if by_strokes {
-                // Two symbols alternating leave Voting Experts nothing to vote on: a body's episodes are
-                // its own cycles (one back-and-forth), as the whole body's are.
-                let found = cycles::cycles(
-                    std::slice::from_ref(body),
-                    std::slice::from_ref(&stroke_motion[b]),
-                    &spans,
-                    frames,
-                    min_frames,
-                );
-                body.episodes = cycle_episodes(&found, std::slice::from_ref(body), frame_rate);
-                continue;
-            }
-            // One symbol per primitive occurrence: adjacent segments with one symbol are one movement
-            // (a stroke that the optimal segmentation cut where its acceleration changed).
-            let runs = strokes::runs(symbols);
-            let run_symbols: Vec<u32> = runs.iter().map(|r| r.0).collect();
-            let intervals: Vec<[usize; 2]> =
-                runs.iter().map(|r| [body.segments[r.1].start, body.segments[r.2 - 1].end]).collect();
-            let (eps, w, t) = find_episodes(voting, &run_symbols, &intervals, labels, frame_rate);
-            body.episodes = eps;
-            window_used = window_used.or(w);
-            threshold_used = threshold_used.or(t);
-        }
-        let keys: Vec<Vec<usize>> =
-            out.bodies.iter().map(|b| b.segments.iter().map(|g| g.start).collect()).collect();
-        let wb = primitives::whole_body(&keys, &body_symbols, frames)?;
-        let intervals: Vec<[usize; 2]> = wb.intervals.iter().map(|&(a, b)| [a, b]).collect();
-        let mut labels = std::collections::BTreeMap::new();
-        for (sym, tuple) in wb.tuples.iter().enumerate() {
-            // a whole-body symbol's label: the liveliest of the bodies that are not holding still
-            let mut moving: Vec<(f64, &str)> = tuple
-                .iter()
-                .zip(body_labels.iter().zip(&body_speeds))
-                .filter_map(|(s, (l, v))| l.get(s).map(|l| (v.get(s).copied().unwrap_or(0.0), l.as_str())))
-                .filter(|(_, l)| !vocabulary::is_still(l))
-                .collect();
-            moving.sort_by(|a, b| b.0.total_cmp(&a.0));
-            let label = match moving.first() {
-                None => vocabulary::moving_bodies(&[], None),
-                Some(top) => vocabulary::leading(top.1, moving.len() - 1),
-            };
-            labels.insert(sym as u32, label);
-        }
-        // with cycles over strokes, each episode's label is its leading body's strokes (set below)
-        let mut cycle_labels: Vec<EpisodeAnnotation> = Vec::new();
-        let mut episodes = match options.whole_body {
-            WholeBodyEpisodes::Tuples => {
-                let (episodes, w, t) = find_episodes(voting, &wb.symbols, &intervals, &labels, frame_rate);
-                window_used = window_used.or(w);
-                threshold_used = threshold_used.or(t);
-                episodes
-            }
-            WholeBodyEpisodes::Consensus => {
-                let body_cuts: Vec<Vec<usize>> =
-                    out.bodies.iter().map(|b| b.episodes.iter().skip(1).map(|e| e.start).collect()).collect();
-                let tol = ((CONSENSUS_SECONDS * frame_rate).round() as usize).max(1);
-                let frames_cut = consensus_cuts(&body_cuts, tol);
-                let cuts = interval_cuts(&intervals, &frames_cut);
-                episodes_at(&wb.symbols, &cuts, &intervals, &labels, frame_rate)
-            }
-            WholeBodyEpisodes::Cycles => {
-                let found = cycles::cycles(&out.bodies, &stroke_motion, &spans, frames, min_frames);
-                if by_strokes {
-                    cycle_labels = cycle_episodes(&found, &out.bodies, frame_rate);
-                }
-                let frames_cut: Vec<usize> = found.iter().skip(1).map(|c| c.start).collect();
-                let cuts = interval_cuts(&intervals, &frames_cut);
-                let mut eps = episodes_at(&wb.symbols, &cuts, &intervals, &labels, frame_rate);
-                // the cycles' ids, by where each episode starts (every cut is an interval start)
-                let mut order: Vec<u32> = Vec::new();
-                for e in &mut eps {
-                    if let Some(c) = found.iter().find(|c| c.start == e.start) {
-                        e.id = match order.iter().position(|&i| i == c.id) {
-                            Some(i) => i as u32,
-                            None => {
-                                order.push(c.id);
-                                (order.len() - 1) as u32
-                            }
-                        };
-                    }
-                }
-                eps
-            }
+        let levels = whole_body::BodyLevels {
+            symbols: &body_symbols,
+            labels: &body_labels,
+            speeds: &body_speeds,
+            movement_classes: &movement_classes,
+            stroke_motion: &stroke_motion,
         };
-        for e in &mut episodes {
-            e.label = whole_body_episode_label(&out.bodies, e.start, e.end);
-        }
-        if !cycle_labels.is_empty() {
-            let named = &cycle_labels;
-            let others = |start: usize, end: usize| {
-                out.bodies
-                    .iter()
-                    .filter(|b| {
-                        b.segments.iter().any(|g| {
-                            g.start < end
-                                && g.end > start
-                                && !vocabulary::is_still(g.label.as_deref().unwrap_or(""))
-                        })
-                    })
-                    .count()
-            };
-            for e in &mut episodes {
-                if let Some(n) = named.iter().find(|n| n.start == e.start) {
-                    let more = others(e.start, e.end).saturating_sub(1);
-                    e.label = vocabulary::leading(&n.label, more);
-                }
-            }
-        }
-        out.settings.window = window_used.or(Some(voting.window));
-        out.settings.threshold = threshold_used.map(|t| t as f64);
-        for a in &mut activities {
-            a.episodes = activities::overlapping_episodes(&episodes, a.start, a.end);
-        }
-        out.whole_body =
-            Some(SequenceAnnotation { intervals, symbols: wb.symbols, labels, episodes, activities });
+        let by_strokes = matches!(options.primitives, Some(Quantizer::Strokes));
+        let found = whole_body::understand(
+            &mut out.bodies,
+            &levels,
+            voting,
+            options.whole_body,
+            by_strokes,
+            frames,
+            frame_rate,
+        )?;
+        out.settings.window = found.window;
+        out.settings.threshold = found.threshold;
+        out.whole_body = Some(found.sequence);
     }
     Ok(out)
-}
-
-/// Episodes of cycles (`cycles`): frames and ids as found, the leading body's strokes as symbols, and
-/// its strokes as one phrase for a label (`LeftUpLeg swings forward then back`); a cycle without a
-/// leader is `all hold still`.
-fn cycle_episodes(
-    found: &[cycles::Cycle],
-    bodies: &[BodyAnnotation],
-    frame_rate: f64,
-) -> Vec<EpisodeAnnotation> {
-    let seconds = |f: usize| frame_seconds(f, frame_rate);
-    found
-        .iter()
-        .map(|c| {
-            let (symbols, label) = match c.leader.and_then(|l| bodies.get(l)) {
-                None => (Vec::new(), vocabulary::moving_bodies(&[], None)),
-                Some(body) => {
-                    let inside: Vec<(usize, usize, u32)> = cycles::occurrences(body)
-                        .into_iter()
-                        .filter(|r| r.0 + r.1 >= 2 * c.start && r.0 + r.1 < 2 * c.end)
-                        .collect();
-                    let labels: Vec<&str> = inside
-                        .iter()
-                        .filter_map(|r| {
-                            body.segments.iter().find(|g| g.start == r.0).and_then(|g| g.label.as_deref())
-                        })
-                        .collect();
-                    (inside.iter().map(|r| r.2).collect(), vocabulary::strokes_phrase(&body.name, &labels))
-                }
-            };
-            EpisodeAnnotation {
-                id: c.id,
-                start: c.start,
-                end: c.end,
-                start_time: seconds(c.start),
-                end_time: seconds(c.end),
-                symbols,
-                label,
-            }
-        })
-        .collect()
-}
-
-/// Stroke primitives ([`strokes`]) as symbols: one per direction the body turns (and one for holding
-/// still), ids in order of first appearance; the representative is the mean vector of its segments, the
-/// label the stroke's words.
-fn stroke_primitives(
-    st: &strokes::Strokes,
-    vectors: &[Vec<f64>],
-    words: &RotationLabeller,
-) -> primitives::Quantized {
-    by_class(&st.direction, vectors, |c| {
-        words.stroke(c.map(|up| if up { st.axis } else { st.axis.map(|a| -a) }))
-    })
-}
-
-/// Primitives by the words of their label without the tempo (a translating body: `walks forward`,
-/// `stands`), ids in order of first appearance.
-fn by_words(vectors: &[Vec<f64>], dims: &[&str], labeller: &dyn Labeller) -> primitives::Quantized {
-    let classes: Vec<String> =
-        vectors.iter().map(|v| vocabulary::without_tempo(&labeller.label(dims, v)).to_string()).collect();
-    by_class(&classes, vectors, Clone::clone)
-}
-
-/// One symbol per distinct class (ids in order of first appearance), with the mean vector of its members
-/// as the representative and `label(class)` as its label.
-fn by_class<K: PartialEq + Clone>(
-    classes: &[K],
-    vectors: &[Vec<f64>],
-    label: impl Fn(&K) -> String,
-) -> primitives::Quantized {
-    let mut ids: Vec<K> = Vec::new();
-    let symbols: Vec<u32> = classes
-        .iter()
-        .map(|c| match ids.iter().position(|x| x == c) {
-            Some(i) => i as u32,
-            None => {
-                ids.push(c.clone());
-                (ids.len() - 1) as u32
-            }
-        })
-        .collect();
-    let primitives = ids
-        .iter()
-        .enumerate()
-        .map(|(sym, c)| {
-            let members: Vec<&Vec<f64>> =
-                vectors.iter().zip(&symbols).filter(|(_, s)| **s == sym as u32).map(|(v, _)| v).collect();
-            primitives::Primitive {
-                symbol: sym as u32,
-                label: label(c),
-                center: mean_vector(&members),
-                count: members.len(),
-            }
-        })
-        .collect();
-    primitives::Quantized { symbols, primitives }
-}
-
-fn mean_vector(members: &[&Vec<f64>]) -> Vec<f64> {
-    let dim = members.first().map_or(0, |v| v.len());
-    let n = members.len().max(1) as f64;
-    (0..dim).map(|j| members.iter().map(|v| v[j]).sum::<f64>() / n).collect()
-}
-
-/// A quantizer with its steps matched to the vector's dimension: a single uniform step serves every
-/// dimension.
-fn fit_quantizer(q: &Quantizer, dims: usize) -> Quantizer {
-    match q {
-        Quantizer::Uniform { steps } if steps.len() == 1 && dims > 1 => {
-            Quantizer::Uniform { steps: vec![steps[0]; dims] }
-        }
-        other => other.clone(),
-    }
 }
 
 /// A segment's parameters by name. newton: `omega`, `tau`, `axis_x/y/z`, then per fitted (moving) marker
@@ -1278,180 +971,4 @@ fn param_map(
             None => (format!("p{:03}", i - shared.len()), v),
         })
         .collect()
-}
-
-/// Whole-body cuts (frames) from per-body cuts: every body's cut is a candidate; its support is the number
-/// of bodies with a cut within `tol` frames of it. Candidates with support of at least a quarter of the
-/// bodies that cut at all (and at least 2) are kept strongest first (ties: earlier frame), each
-/// suppressing candidates within `2·tol` of it. Sorted.
-fn consensus_cuts(body_cuts: &[Vec<usize>], tol: usize) -> Vec<usize> {
-    let voters = body_cuts.iter().filter(|c| !c.is_empty()).count();
-    let need = voters.div_ceil(4).max(2);
-    let mut candidates: Vec<(usize, usize)> = body_cuts
-        .iter()
-        .flatten()
-        .map(|&f| {
-            let support = body_cuts.iter().filter(|c| c.iter().any(|&g| g.abs_diff(f) <= tol)).count();
-            (support, f)
-        })
-        .filter(|&(support, _)| support >= need)
-        .collect();
-    candidates.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
-    let mut kept: Vec<usize> = Vec::new();
-    for (_, f) in candidates {
-        if kept.iter().all(|&k| k.abs_diff(f) > 2 * tol) {
-            kept.push(f);
-        }
-    }
-    kept.sort_unstable();
-    kept
-}
-
-/// Frame cuts as cut positions in a sequence of contiguous `intervals`: the interval start nearest each
-/// frame (position 0 and repeats dropped).
-fn interval_cuts(intervals: &[[usize; 2]], frames: &[usize]) -> Vec<usize> {
-    let mut cuts: Vec<usize> = frames
-        .iter()
-        .filter_map(|&f| (1..intervals.len()).min_by_key(|&i| intervals[i][0].abs_diff(f)))
-        .collect();
-    cuts.dedup();
-    cuts
-}
-
-/// Voting Experts over a symbol sequence whose symbols cover frame `intervals`; episodes in frames.
-fn find_episodes(
-    voting: &VotingExperts,
-    symbols: &[u32],
-    intervals: &[[usize; 2]],
-    labels: &std::collections::BTreeMap<u32, String>,
-    frame_rate: f64,
-) -> (Vec<EpisodeAnnotation>, Option<usize>, Option<usize>) {
-    if symbols.is_empty() {
-        return (Vec::new(), None, None);
-    }
-    let analysis = voting.analyse(symbols);
-    let out = episodes_at(symbols, &analysis.cuts, intervals, labels, frame_rate);
-    (out, Some(analysis.window), Some(analysis.threshold))
-}
-
-/// The episodes that `cuts` (positions in `symbols`) make, in frames, labelled.
-fn episodes_at(
-    symbols: &[u32],
-    cuts: &[usize],
-    intervals: &[[usize; 2]],
-    labels: &std::collections::BTreeMap<u32, String>,
-    frame_rate: f64,
-) -> Vec<EpisodeAnnotation> {
-    let eps = ve::episodes(symbols, cuts);
-    let seconds = |f: usize| frame_seconds(f, frame_rate);
-    eps.into_iter()
-        .filter_map(|e| {
-            let start = intervals.get(e.start)?[0];
-            let end = intervals.get(e.end.checked_sub(1)?)?[1];
-            let parts: Vec<(&str, usize)> = (e.start..e.end)
-                .filter_map(|k| {
-                    let l = labels.get(symbols.get(k)?).map(String::as_str).unwrap_or("?");
-                    Some((l, intervals.get(k).map_or(1, |i| i[1] - i[0])))
-                })
-                .collect();
-            Some(EpisodeAnnotation {
-                id: e.id,
-                start,
-                end,
-                start_time: seconds(start),
-                end_time: seconds(end),
-                symbols: e.symbols,
-                label: vocabulary::summary(&parts),
-            })
-        })
-        .collect()
-}
-
-/// The peak angular speed (rad/frame) of a newton primitive vector, max(|ω|, |ω + τd|); 0 for other layouts.
-fn peak_speed(names: &[&str], values: &[f64]) -> f64 {
-    let get = |n: &str| names.iter().position(|&x| x == n).and_then(|i| values.get(i)).copied();
-    match (get("omega"), get("tau")) {
-        (Some(w), Some(t)) => w.abs().max((w + t * get("duration").unwrap_or(1.0)).abs()),
-        _ => 0.0,
-    }
-}
-
-/// A whole-body episode's label: the bodies that move (a primitive that is not still) over at least half
-/// of its frames, fastest first (frame-weighted mean of their segments' peak speed;
-/// [`vocabulary::moving_bodies`]; one body alone: its own episode-style summary over those frames).
-fn whole_body_episode_label(bodies: &[BodyAnnotation], start: usize, end: usize) -> String {
-    let span = end.saturating_sub(start).max(1);
-    let mut moving: Vec<(f64, &str, String)> = Vec::new();
-    for b in bodies {
-        let mut parts: Vec<(&str, usize)> = Vec::new();
-        let (mut frames, mut speed) = (0, 0.0);
-        for g in &b.segments {
-            let overlap = g.end.min(end).saturating_sub(g.start.max(start));
-            let label = g.label.as_deref().unwrap_or("?");
-            if overlap > 0 && !vocabulary::is_still(label) {
-                frames += overlap;
-                parts.push((label, overlap));
-                let p = |n: &str| g.params.get(n).copied().unwrap_or(0.0);
-                let d = (g.end - g.start) as f64;
-                speed +=
-                    overlap as f64 * peak_speed(&["omega", "tau", "duration"], &[p("omega"), p("tau"), d]);
-            }
-        }
-        if 2 * frames >= span {
-            moving.push((speed / frames.max(1) as f64, b.name.as_str(), vocabulary::summary(&parts)));
-        }
-    }
-    moving.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let names: Vec<&str> = moving.iter().map(|m| m.1).collect();
-    vocabulary::moving_bodies(&names, moving.first().map(|m| m.2.as_str()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn consensus_keeps_cuts_that_enough_bodies_share() {
-        // eight bodies cut; a quarter is 2. Frame ~100: four bodies within 3 frames; frame 300: two
-        // bodies; frame 200 and 400: one body each (not enough).
-        let cuts = vec![
-            vec![100, 300],
-            vec![102, 200],
-            vec![98],
-            vec![101, 302],
-            vec![400],
-            vec![500],
-            vec![600],
-            vec![700],
-            vec![],
-        ];
-        assert_eq!(consensus_cuts(&cuts, 3), vec![100, 300]);
-        // with a tolerance of 1 frame, 101 is the best supported (100, 101 and 102 are all within 1 of it)
-        // and suppresses its neighbours; 300 and 302 are 2 apart and no longer agree
-        assert_eq!(consensus_cuts(&cuts, 1), vec![101]);
-    }
-
-    #[test]
-    fn consensus_needs_two_bodies_and_suppresses_neighbours() {
-        assert!(consensus_cuts(&[vec![50]], 3).is_empty());
-        assert!(consensus_cuts(&[], 3).is_empty());
-        // 10 and 14 both have support 2 (each within 4 of the other); the earlier wins, the other is within
-        // 2·tol and is suppressed
-        assert_eq!(consensus_cuts(&[vec![10], vec![14]], 4), vec![10]);
-        // far apart pairs both survive
-        assert_eq!(consensus_cuts(&[vec![10, 90], vec![11, 91]], 2), vec![10, 90]);
-    }
-
-    #[test]
-    fn frame_cuts_map_to_the_nearest_interval_start() {
-        let intervals = [[0, 5], [5, 9], [9, 20], [20, 30]];
-        assert_eq!(interval_cuts(&intervals, &[8, 21]), vec![2, 3]);
-        // a frame before the first boundary maps to position 1, never 0
-        assert_eq!(interval_cuts(&intervals, &[0]), vec![1]);
-        assert!(interval_cuts(&[[0, 30]], &[10]).is_empty());
-        let eps = episodes_at(&[0, 1, 0, 1], &[2], &intervals, &Default::default(), 10.0);
-        assert_eq!(eps.len(), 2);
-        assert_eq!((eps[0].start, eps[0].end, eps[1].start, eps[1].end), (0, 9, 9, 30));
-        assert_eq!(eps[0].id, eps[1].id, "the same symbol string is the same episode");
-    }
 }

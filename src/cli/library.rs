@@ -230,8 +230,7 @@ fn export(
         if let Some(d) = path.parent() {
             std::fs::create_dir_all(d)?;
         }
-        let curves =
-            mocapseg::analysis::error_curves(&take, options, &annotation, super::report::curve_ks)?;
+        let curves = mocapseg::analysis::error_curves(&take, options, &annotation, super::report::curve_ks)?;
         mocapseg::write::report::write_html(&path, &take, &annotation, &curves)?;
         report = Some(rel);
     }

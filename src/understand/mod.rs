@@ -10,6 +10,9 @@
 //! - [`activities`]: the level above episodes: stretches of the take where the same movements recur,
 //!   cut where behaviour changes (an exact penalised partition of per-window segment statistics), with
 //!   recurring activities sharing an id.
+//! - [`body_primitives`]: a body's segments as primitive vectors and symbols (strokes, words, classes).
+//! - [`whole_body`]: the levels above a body: activities, each body's and the whole body's episodes, and
+//!   their labels.
 //! - [`contacts`]: where a body rests on the floor (a foot's stance), from its points' speed and height.
 //! - [`vocabulary`]: the words of every label (primitives, episodes, whole-body intervals), at most 64
 //!   characters each.
@@ -20,6 +23,7 @@
 //! formats (`read`, `write`), and the command line.
 
 pub mod activities;
+pub mod body_primitives;
 pub mod contacts;
 pub mod cycles;
 pub mod episodes;
@@ -27,6 +31,7 @@ pub mod primitives;
 pub mod strokes;
 pub mod text;
 pub mod vocabulary;
+pub mod whole_body;
 
 pub use episodes::{Episode, Mode, VotingExperts, episodes};
 pub use primitives::Primitive;
