@@ -34,10 +34,27 @@ pub struct Summary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub analog: Option<AnalogSummary>,
     pub warnings: Vec<String>,
+    /// Each joint (skeleton) or marker mapped to the canonical humanoid (`humanoid`): name → part key
+    /// (`upper_arm_l`); what maps to no part is in `unmapped`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub humanoid: Option<std::collections::BTreeMap<String, String>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unmapped: Option<Vec<String>>,
     /// The takes (animations) of a file that holds several (glTF), by name; the one read is the first,
     /// or `--take`'s. Filled by the caller (`read::takes`), not from the Take.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub takes: Option<Vec<String>>,
+    /// Of those takes, the one read and why (FBX: the first stack that moves the skeleton unless `--take`
+    /// names one). Filled by the caller (`read::take_read`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub take_read: Option<TakeRead>,
+}
+
+/// The take a file's read uses, and why.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct TakeRead {
+    pub name: String,
+    pub why: String,
 }
 
 /// Gaps of one marker.
@@ -48,6 +65,9 @@ pub struct MarkerGaps {
     pub missing_frames: usize,
     /// Runs of missing frames as `[start, end)` frame indices.
     pub runs: Vec<[usize; 2]>,
+    /// C3D: frames where it is present with residual 0, the C3D convention for an interpolated (filled)
+    /// point, as `convert --fill-gaps` writes them. 0 for other formats.
+    pub filled_frames: usize,
 }
 
 /// Analog channels in brief.
@@ -61,6 +81,15 @@ pub struct AnalogSummary {
 /// Summarises a take.
 pub fn summarise(take: &Take) -> Summary {
     let s = &take.source;
+    // The canonical humanoid's names for the skeleton's joints, else the markers.
+    let map: Vec<(String, Option<crate::humanoid::Part>)> = match (&take.skeleton, &take.markers) {
+        (Some(sk), _) => {
+            let names: Vec<&str> = sk.joints.iter().map(|j| j.name.as_str()).collect();
+            names.iter().map(|n| n.to_string()).zip(crate::humanoid::map_joints(&names)).collect()
+        }
+        (None, Some(m)) => m.labels.iter().map(|l| (l.clone(), crate::humanoid::marker_part(l))).collect(),
+        _ => Vec::new(),
+    };
     let gaps = take.markers.as_ref().map(|m| {
         (0..m.count())
             .map(|k| {
@@ -80,7 +109,12 @@ pub fn summarise(take: &Take) -> Summary {
                     runs.push([a, take.frames]);
                 }
                 let missing = runs.iter().map(|r| r[1] - r[0]).sum();
-                MarkerGaps { marker: m.labels[k].clone(), missing_frames: missing, runs }
+                let filled_frames = if s.format == Format::C3d {
+                    (0..take.frames).filter(|&f| m.residual(m.index(f, k)) == 0.0).count()
+                } else {
+                    0
+                };
+                MarkerGaps { marker: m.labels[k].clone(), missing_frames: missing, runs, filled_frames }
             })
             .collect()
     });
@@ -111,7 +145,10 @@ pub fn summarise(take: &Take) -> Summary {
             samples: if a.labels.is_empty() { 0 } else { a.data.len() / a.labels.len() },
         }),
         warnings: take.warnings.clone(),
+        humanoid: Some(map.iter().filter_map(|(n, p)| p.map(|p| (n.clone(), p.key()))).collect()),
+        unmapped: Some(map.iter().filter(|(_, p)| p.is_none()).map(|(n, _)| n.clone()).collect()),
         takes: None,
+        take_read: None,
     }
 }
 
@@ -166,10 +203,26 @@ pub fn render_text(s: &Summary) -> String {
     if let Some(m) = &s.markers {
         let _ = writeln!(o, "  {} markers: {}", m.len(), m.join(", "));
     }
+    if let Some(h) = s.humanoid.as_ref().filter(|h| !h.is_empty()) {
+        let pairs: Vec<String> = h.iter().map(|(n, p)| format!("{n} → {p}")).collect();
+        let _ = writeln!(o, "  humanoid map: {}", pairs.join(", "));
+    }
+    if let Some(u) = s.unmapped.as_ref().filter(|u| !u.is_empty()) {
+        let _ = writeln!(o, "  unmapped: {}", u.join(", "));
+    }
     if let Some(g) = &s.gaps {
         let with: Vec<_> = g.iter().filter(|g| g.missing_frames > 0).collect();
         let total: usize = with.iter().map(|g| g.missing_frames).sum();
         let _ = writeln!(o, "  gaps: {} markers with gaps, {} missing samples", with.len(), total);
+        let filled: Vec<_> = g.iter().filter(|g| g.filled_frames > 0).collect();
+        if !filled.is_empty() {
+            let samples: usize = filled.iter().map(|g| g.filled_frames).sum();
+            let _ = writeln!(
+                o,
+                "  filled: {} markers with filled samples (residual 0: interpolated), {samples} samples",
+                filled.len()
+            );
+        }
     }
     if let Some(a) = &s.analog {
         let _ = writeln!(
@@ -182,6 +235,9 @@ pub fn render_text(s: &Summary) -> String {
     }
     if let Some(t) = &s.takes {
         let _ = writeln!(o, "  {} takes: {}", t.len(), t.join(", "));
+    }
+    if let Some(t) = &s.take_read {
+        let _ = writeln!(o, "  take read: {} ({})", t.name, t.why);
     }
     let _ = writeln!(o, "  {} events", s.events.len());
     for e in &s.events {

@@ -1,8 +1,9 @@
 //! `mocapseg batch`: convert many files in parallel (rayon); a bad file is one line and the rest go on.
 //!
 //! What a run does, in order (each step one function below):
-//! 1. **Plan** ([`plan`]): the inputs (files, or folders searched for `.bvh`/`.c3d`), sorted; this task's
-//!    shard (`--shard I/N`: every N-th file; `--shard auto`: the job scheduler's array index, see
+//! 1. **Plan** ([`plan`]): the inputs (files, or folders searched recursively for `.c3d` `.bvh` `.trc`
+//!    `.amc` `.fbx` `.glb` `.gltf` in any letter case, [`is_capture`]; an `.asf` only when named), sorted;
+//!    this task's shard (`--shard I/N`: every N-th file; `--shard auto`: the job scheduler's array index, see
 //!    `values::from_env`); each input's output path ([`output_paths`]): its path below its folder argument,
 //!    with the output extension. **Collisions**: inputs that would write the same output (`nan.bvh` and
 //!    `nan.c3d` → `nan.glb`) each keep their input extension instead (`nan.bvh.glb`, `nan.c3d.glb`); an
@@ -89,6 +90,7 @@ struct FileReport {
 
 pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     args.read.check()?;
+    args.fill.check()?;
     let analysis = args.analysis.options(false)?;
     if args.analysis.rate.is_some() {
         return Err(usage("--rate applies to CSV/NPY signals; batch reads captures, which state their rate"));
@@ -270,7 +272,9 @@ fn convert_one(
     let result = (|| -> anyhow::Result<(Status, Option<String>)> {
         let out = out.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
         mocapseg::write::check_not_input(input, out)?;
-        let take = args.read.load(input)?;
+        let mut take = args.read.load(input)?;
+        // a folder mixes formats: a skeleton, which has no gaps, is converted as it is
+        let filled = args.fill.apply(&mut take, input);
         report.bytes = input_len;
         report.warnings = path_warnings(&take, input);
         let (status, reason) = classify(&take);
@@ -283,6 +287,10 @@ fn convert_one(
             write_options.keys = Some(mocapseg::segment::keys::key_frames(&take, d)?);
         }
         report.warnings.extend(notes);
+        if let Some((filled, fill_notes)) = filled {
+            super::fill::annotate(&mut write_options, &take, filled);
+            report.warnings.extend(fill_notes);
+        }
         if strict && let Some(w) = report.warnings.first() {
             let n = report.warnings.len();
             anyhow::bail!(
@@ -374,10 +382,11 @@ fn summary(reports: &[FileReport], seconds: f64) -> String {
 /// What decides whether an output is up to date besides its input: the version, the output format and
 /// every reading and analysis option (not `--jobs`, `--json`, `--shard`, `--force`).
 fn options_fingerprint(args: &BatchArgs) -> String {
-    // --key-error only when given, so that the manifests of earlier runs still match
+    // --key-error and --fill-gaps only when given, so that the manifests of earlier runs still match
     let keys = args.key_error.map(|d| format!(" --key-error {d}")).unwrap_or_default();
+    let fill = if args.fill.fill_gaps { format!(" {:?}", args.fill) } else { String::new() };
     format!(
-        "mocapseg {} --to {}{keys} {:?} {:?}",
+        "mocapseg {} --to {}{keys} {:?} {:?}{fill}",
         env!("CARGO_PKG_VERSION"),
         args.to,
         args.read,
@@ -498,7 +507,7 @@ fn alive(pid: u32) -> bool {
 }
 
 /// Files below `path` with a capture extension, each with the folder argument it was found under.
-fn collect(root: &Path, path: &Path, out: &mut Vec<(PathBuf, PathBuf)>) -> std::io::Result<()> {
+pub(super) fn collect(root: &Path, path: &Path, out: &mut Vec<(PathBuf, PathBuf)>) -> std::io::Result<()> {
     if path.is_dir() {
         let mut entries: Vec<_> = std::fs::read_dir(path)?.collect::<Result<_, _>>()?;
         entries.sort_by_key(|e| e.path());
@@ -516,6 +525,9 @@ fn collect(root: &Path, path: &Path, out: &mut Vec<(PathBuf, PathBuf)>) -> std::
     Ok(())
 }
 
+/// Whether a folder search takes this file: every input format's extension, any letter case, except
+/// `.asf`: in a folder an ASF is the skeleton that the AMCs beside it are read with, and converted alone it
+/// would add a rest pose per subject that nobody asked for (an ASF named on the command line is converted).
 fn is_capture(p: &Path) -> bool {
     matches!(
         p.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
@@ -559,5 +571,71 @@ mod tests {
         let outs = output_paths(&files, Path::new("out"), "bvh", false);
         assert!(outs[0].is_ok() && outs[1].is_ok());
         assert!(outs[2].as_ref().unwrap_err().contains("would both write"), "{outs:?}");
+    }
+
+    /// What a folder search finds: every input format, in any letter case and in subfolders, in sorted
+    /// order; not an ASF (the skeleton of the AMCs beside it), nor other files. A file named on the command
+    /// line is taken whatever its extension (read by its content).
+    #[test]
+    fn a_folder_search_finds_every_input_format() {
+        let dir = std::env::temp_dir().join(format!("mocapseg-collect-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let names = [
+            "a.c3d",
+            "b.bvh",
+            "c.trc",
+            "d.amc",
+            "d.asf",
+            "e.fbx",
+            "f.glb",
+            "g.gltf",
+            "h.C3D",
+            "i.BVH",
+            "j.Fbx",
+            "k.GLTF",
+            "notes.txt",
+            "readme",
+            "l.bin",
+            "m.usda",
+            "sub/n.trc",
+            "sub/o.AMC",
+        ];
+        for n in names {
+            let p = dir.join(n);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(&p, b"").unwrap();
+        }
+        let mut found = Vec::new();
+        collect(&dir, &dir, &mut found).unwrap();
+        let found: Vec<String> = found
+            .iter()
+            .map(|(base, p)| {
+                assert_eq!(base, &dir);
+                p.strip_prefix(&dir).unwrap().to_string_lossy().into_owned()
+            })
+            .collect();
+        assert_eq!(
+            found,
+            [
+                "a.c3d",
+                "b.bvh",
+                "c.trc",
+                "d.amc",
+                "e.fbx",
+                "f.glb",
+                "g.gltf",
+                "h.C3D",
+                "i.BVH",
+                "j.Fbx",
+                "k.GLTF",
+                "sub/n.trc",
+                "sub/o.AMC"
+            ]
+        );
+        let named = dir.join("d.asf");
+        let mut found = Vec::new();
+        collect(&named, &named, &mut found).unwrap();
+        assert_eq!(found, [(dir.clone(), named)]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -7,6 +7,7 @@ use super::{ConvertArgs, print_warnings};
 
 pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     args.read.check()?;
+    args.fill.check()?;
     let analysis = args.analysis.options(false)?;
     if let Some(d) = args.key_error {
         use mocapseg::write::OutputFormat;
@@ -19,10 +20,17 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
         }
     }
     mocapseg::write::check_not_input(&args.input, &args.output)?;
-    let take = args.read.load(&args.input)?;
+    let mut take = args.read.load(&args.input)?;
     args.read.check_format(&args.input, take.source.format)?;
     args.analysis.check_format(&args.input, take.source.format)?;
-    let (mut options, notes) = annotate(&take, &args.input, analysis.as_ref())?;
+    args.fill.check_format(&args.input, take.source.format)?;
+    // filled before the analysis, which then sees the filled samples as data
+    let filled = args.fill.apply(&mut take, &args.input);
+    let (mut options, mut notes) = annotate(&take, &args.input, analysis.as_ref())?;
+    if let Some((filled, fill_notes)) = filled {
+        super::fill::annotate(&mut options, &take, filled);
+        notes.extend(fill_notes);
+    }
     if let Some(d) = args.key_error {
         options.keys = Some(mocapseg::segment::keys::key_frames(&take, d)?);
     }

@@ -492,6 +492,7 @@ mod tests {
                 .collect(),
             whole_body: None,
             warnings: Vec::new(),
+            filled: Vec::new(),
         }
     }
 
@@ -543,6 +544,7 @@ mod tests {
             end_time: end as f64 / 50.0,
             label: format!("activity {id}"),
             episodes: vec![],
+            motion: None,
         }
     }
 
