@@ -417,3 +417,35 @@ fn a_library_folder_that_is_not_one_is_refused_in_one_line() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("names.tsv: line 1: expected NAME<TAB>INPUT"), "{}", stderr(&o));
 }
+
+#[test]
+fn c3d_marker_groups_are_named_after_what_they_hold() {
+    // a Plug-in Gait take that ships with the project: automatic groups take their part's name
+    let input = cli_support::sample("kt_optitrack_tennis_serve.c3d");
+    let o = bin().arg("segment").arg(&input).arg("--json").output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let names: Vec<&str> =
+        v["bodies"].as_array().unwrap().iter().map(|b| b["name"].as_str().unwrap()).collect();
+    assert!(names.iter().all(|n| !n.starts_with("group")), "{names:?}");
+    for want in ["pelvis", "left thigh", "right thigh", "head"] {
+        assert!(names.iter().any(|n| n.starts_with(want)), "no body named {want}: {names:?}");
+    }
+    // each named body holds markers of that part (its name is what most of its markers say)
+    for b in v["bodies"].as_array().unwrap() {
+        let name = b["name"].as_str().unwrap();
+        if name == "left thigh" {
+            let markers: Vec<&str> =
+                b["markers"].as_array().unwrap().iter().map(|m| m.as_str().unwrap()).collect();
+            assert!(markers.iter().any(|m| m.ends_with("LTHI") || m.ends_with("LKNE")), "{markers:?}");
+        }
+    }
+    // where the names say nothing, the markers name the group: numbered markers
+    let Some(numbered) = shared_data::path("c3d/c3dorg-s20_phasespace_noparams.c3d") else { return };
+    let o = bin().arg("segment").arg(&numbered).arg("--json").output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let names: Vec<&str> =
+        v["bodies"].as_array().unwrap().iter().map(|b| b["name"].as_str().unwrap()).collect();
+    assert!(names.iter().any(|n| n.starts_with('M') && n.contains('+')), "{names:?}");
+}

@@ -99,6 +99,8 @@ def segment(
     fps: Optional[float] = None,
     ignore_residual: bool = False,
     take: Optional[str] = None,
+    fill_gaps: bool = False,
+    max_gap: Optional[float] = None,
 ) -> Dict[str, Any]: ...
 def convert(
     src: Union[Take, PathLike],
@@ -130,5 +132,8 @@ def convert(
     fps: Optional[float] = None,
     ignore_residual: bool = False,
     take: Optional[str] = None,
+    fill_gaps: bool = False,
+    max_gap: Optional[float] = None,
+    key_error: Optional[float] = None,
 ) -> None: ...
 def shard(paths: Iterable[PathLike], index: int, count: int) -> List[str]: ...

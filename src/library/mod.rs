@@ -572,7 +572,7 @@ fn defining_parts(clips: &[&[PartPrimitives]]) -> Vec<PartPrimitives> {
 
 /// A motion's label from its centre and defining parts: where the pelvis goes (`walks forward`,
 /// `runs left`, `in place`) and the parts that move most, a left/right pair named once
-/// (`walks forward; thighs, shins`), or `holds still`; at most 64 characters.
+/// (`walks forward; both thighs, left forearm move`), or `holds still`; at most 64 characters.
 pub fn motion_label(centre: &Descriptor, defined_by: &[PartPrimitives]) -> String {
     use humanoid::Part;
     let names = summary::feature_names();
@@ -616,17 +616,54 @@ pub fn motion_label(centre: &Descriptor, defined_by: &[PartPrimitives]) -> Strin
         if pair {
             used.push(mirror);
             let w = part.words();
-            let plain = w.split_once(' ').map_or(w.as_str(), |x| x.1).to_string();
-            words.push(format!("both {plain}s"));
+            let plain = w.split_once(' ').map_or(w.as_str(), |x| x.1);
+            let plural = match plain {
+                "foot" => "feet".to_string(),
+                "toes" => "toes".to_string(),
+                other => format!("{other}s"),
+            };
+            words.push(format!("both {plural}"));
         } else {
             words.push(part.words());
         }
     }
+    let verb = if words.len() == 1 && !words[0].starts_with("both ") { "moves" } else { "move" };
     let body =
-        if words.is_empty() { "holds still".to_string() } else { format!("{} move", words.join(", ")) };
+        if words.is_empty() { "holds still".to_string() } else { format!("{} {verb}", words.join(", ")) };
     let mut label = if path.is_empty() { body } else { format!("{path}; {body}") };
     if label.chars().count() > 64 {
         label = label.chars().take(63).collect::<String>() + "…";
     }
     label
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn motion_labels_say_where_the_body_goes_and_what_moves() {
+        let names = summary::feature_names();
+        let mut c = vec![None; names.len()];
+        let set = |c: &mut Vec<Option<f32>>, n: &str, v: f32| {
+            let i = names.iter().position(|x| x == n).unwrap();
+            c[i] = Some(v);
+        };
+        set(&mut c, "path.forward", 1.2);
+        set(&mut c, "path.left", 0.1);
+        set(&mut c, "path.speed", 1.3);
+        let p = |part: &str, speed: f32| PartPrimitives { part: part.into(), speed, primitives: vec![] };
+        let parts = [p("foot_l", 2.0), p("foot_r", 1.9), p("upper_arm_l", 1.0), p("head", 0.1)];
+        assert_eq!(
+            motion_label(&Descriptor(c.clone()), &parts),
+            "walks forward; both feet, left upper arm move"
+        );
+        set(&mut c, "path.forward", -0.05);
+        set(&mut c, "path.left", 0.0);
+        set(&mut c, "path.speed", 0.1);
+        assert_eq!(motion_label(&Descriptor(c.clone()), &[p("head", 0.1)]), "in place; holds still");
+        set(&mut c, "path.left", -2.5);
+        set(&mut c, "path.speed", 2.6);
+        assert_eq!(motion_label(&Descriptor(c), &[p("upper_leg_r", 3.0)]), "runs right; right thigh moves");
+    }
 }

@@ -70,12 +70,13 @@ pub fn html(lib: &Library) -> String {
         }
         let _ = writeln!(
             o,
-            "<tr class=\"motion\" data-motion=\"{}\"><td class=\"n\">{}</td><td class=\"{}\">{}<br><small>{}</small></td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{:.1}</td><td class=\"clips\">{cells}</td></tr>",
+            "<tr class=\"motion\" data-motion=\"{}\"><td class=\"n\">{}</td><td class=\"{}\">{}{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{:.1}</td><td class=\"clips\">{cells}</td></tr>",
             m.id,
             m.id,
             if m.named { "named" } else { "" },
             escape(&m.name),
-            escape(&m.label),
+            // a named motion also shows what it is in words; an unnamed one's name is its label
+            if m.named { format!("<br><small>{}</small>", escape(&m.label)) } else { String::new() },
             defined.join("<br>"),
             m.takes.len(),
             m.clips,
