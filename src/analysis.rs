@@ -481,10 +481,14 @@ pub fn summarise(take: &Take, options: &Options, annotation: &Annotation, input:
             match b.kind {
                 BodyKind::Rotation => own,
                 BodyKind::Translation => {
-                    // The pelvis's path: a skeleton root's translation, or the centroid path of a marker
-                    // group of the trunk; a lone marker's path (a point body) is no part's.
+                    // The pelvis's path: a skeleton root's or pelvis joint's translation (Bandai's Hips
+                    // translates below a root that holds still), or the centroid path of a marker group of
+                    // the trunk; a lone marker's path (a point body) is no part's.
                     let path = match (b.joint, take.skeleton.as_ref()) {
-                        (Some(j), Some(sk)) => sk.joints.get(j).is_some_and(|x| x.parent.is_none()),
+                        (Some(j), Some(sk)) => {
+                            sk.joints.get(j).is_some_and(|x| x.parent.is_none())
+                                || own.is_some_and(|p| p.segment == Segment::Pelvis)
+                        }
                         _ => {
                             b.name.ends_with(" translation")
                                 && own.is_some_and(|p| {
