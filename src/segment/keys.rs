@@ -26,7 +26,7 @@
 //! - Widening ([`key_frames`]): the proven shares assume every error on a chain at its worst, at the same
 //!   frame and in the same direction, which real takes never reach (on `cmu_01_01_mb.bvh` at 1 mm the
 //!   world positions come within 0.35 mm). So the shares are then multiplied by a factor (at most
-//!   [`WIDENINGS`] tries, in log steps up to the room the measured error leaves), and a widened set of
+//!   `WIDENINGS` tries, in log steps up to the room the measured error leaves), and a widened set of
 //!   keys replaces the proven one only when [`world_error`], every joint, end site and marker at every
 //!   frame posed from the written values, stays within `D'` and the keys are fewer. The bound then rests
 //!   on that measurement rather than on the chain sum; [`KeyFrames::widen`] says which.
