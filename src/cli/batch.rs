@@ -181,6 +181,21 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     Ok(if failed || report_failed > 0 { ExitCode::from(1) } else { ExitCode::SUCCESS })
 }
 
+/// This task's shard of a sorted list: `--shard I/N` keeps every N-th item from the I-th; `auto` takes I
+/// and N from the scheduler's environment (`values::from_env`). Shared with `library build`.
+pub(super) fn this_shard<T>(
+    items: Vec<T>,
+    shard: Option<Shard>,
+    count: Option<usize>,
+) -> anyhow::Result<Vec<T>> {
+    let (i, n) = match shard {
+        None => return Ok(items),
+        Some(Shard::Fixed { i, n }) => (i, n),
+        Some(Shard::Auto) => values::from_env(|k| std::env::var(k).ok(), count).map_err(usage)?,
+    };
+    Ok(items.into_iter().enumerate().filter(|(k, _)| k % n == i - 1).map(|(_, f)| f).collect())
+}
+
 /// The inputs of this task (sorted, sharded) and each one's output, or why it has none.
 /// An input's output path, or why it has none (a collision).
 type Output = Result<PathBuf, String>;
@@ -192,16 +207,7 @@ fn plan(args: &BatchArgs) -> anyhow::Result<(Vec<PathBuf>, Vec<Output>)> {
     }
     files.sort();
     files.dedup();
-    let shard = match args.shard {
-        None => None,
-        Some(Shard::Fixed { i, n }) => Some((i, n)),
-        Some(Shard::Auto) => {
-            Some(values::from_env(|k| std::env::var(k).ok(), args.shard_count).map_err(usage)?)
-        }
-    };
-    if let Some((i, n)) = shard {
-        files = files.into_iter().enumerate().filter(|(k, _)| k % n == i - 1).map(|(_, f)| f).collect();
-    }
+    let files = this_shard(files, args.shard, args.shard_count)?;
     let outputs = output_paths(&files, &args.output, &args.to, args.inputs.len() > 1);
     Ok((files.into_iter().map(|(_, f)| f).collect(), outputs))
 }

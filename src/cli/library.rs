@@ -23,7 +23,7 @@ use rayon::prelude::*;
 use mocapseg::library::summary::{Descriptor, TakeSummary};
 use mocapseg::library::{self, Clip, Library, NamedClip, Params};
 
-use super::values::{self, Shard};
+use super::values::Shard;
 use super::{LibraryBuildArgs, LibraryMergeArgs, LibraryQueryArgs, usage};
 
 /// The summaries' file name in a library's folder.
@@ -62,16 +62,7 @@ pub fn build(args: &LibraryBuildArgs) -> anyhow::Result<ExitCode> {
     let mut files: Vec<PathBuf> = files.into_iter().map(|(_, f)| f).collect();
     files.sort();
     files.dedup();
-    let shard = match args.shard {
-        None => None,
-        Some(Shard::Fixed { i, n }) => Some((i, n)),
-        Some(Shard::Auto) => {
-            Some(values::from_env(|k| std::env::var(k).ok(), args.shard_count).map_err(usage)?)
-        }
-    };
-    if let Some((i, n)) = shard {
-        files = files.into_iter().enumerate().filter(|(k, _)| k % n == i - 1).map(|(_, f)| f).collect();
-    }
+    let mut files = super::batch::this_shard(files, args.shard, args.shard_count)?;
     if let Some(b) = &base {
         files.retain(|f| !b.takes.iter().any(|t| t.input == f.to_string_lossy()));
     }
