@@ -133,13 +133,7 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     let manifest = Manifest::open(&args.output)?;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs.unwrap_or(0)).build()?;
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let bar = if terminal {
-        let b = ProgressBar::new(files.len() as u64);
-        b.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")?);
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = progress_bar(files.len(), terminal)?;
     let reports: Vec<FileReport> = pool.install(|| {
         files
             .par_iter()
@@ -179,6 +173,17 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
     eprintln!("{}", summary(&reports, started.elapsed().as_secs_f64()));
     let failed = reports.iter().any(|r| r.status == Status::Failed);
     Ok(if failed || report_failed > 0 { ExitCode::from(1) } else { ExitCode::SUCCESS })
+}
+
+/// A progress bar of `len` steps on a terminal (stderr), else a hidden one. Shared with `library build`.
+pub(super) fn progress_bar(len: usize, terminal: bool) -> anyhow::Result<ProgressBar> {
+    Ok(if terminal {
+        let b = ProgressBar::new(len as u64);
+        b.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")?);
+        b
+    } else {
+        ProgressBar::hidden()
+    })
 }
 
 /// This task's shard of a sorted list: `--shard I/N` keeps every N-th item from the I-th; `auto` takes I

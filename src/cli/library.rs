@@ -17,7 +17,6 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use mocapseg::library::summary::{Descriptor, TakeSummary};
@@ -71,13 +70,7 @@ pub fn build(args: &LibraryBuildArgs) -> anyhow::Result<ExitCode> {
     let started = std::time::Instant::now();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs.unwrap_or(0)).build()?;
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let bar = if terminal {
-        let b = ProgressBar::new(files.len() as u64);
-        b.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")?);
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = super::batch::progress_bar(files.len(), terminal)?;
     let bytes: u64 = files.iter().map(|f| std::fs::metadata(f).map(|m| m.len()).unwrap_or(0)).sum();
     let summaries: Vec<TakeSummary> = pool.install(|| {
         files
@@ -94,7 +87,7 @@ pub fn build(args: &LibraryBuildArgs) -> anyhow::Result<ExitCode> {
     });
     bar.finish_and_clear();
     let analysed = started.elapsed().as_secs_f64();
-    write_summaries(&args.output, &summaries, base.is_some().then_some(args.base.as_deref()).flatten())?;
+    write_summaries(&args.output, &summaries)?;
     let mut params = Params::default();
     if let Some(d) = args.motion_distance {
         params.threshold = d;
@@ -242,8 +235,9 @@ fn export_stem(k: usize, f: &Path) -> String {
     format!("{k:05}-{stem}")
 }
 
-/// Writes the summaries, one take a line (atomically); with a base, its summaries are not repeated.
-fn write_summaries(dir: &Path, summaries: &[TakeSummary], _base: Option<&Path>) -> anyhow::Result<()> {
+/// Writes the summaries, one take a line (atomically); with a base, its takes' summaries are not repeated
+/// (they were written in the base's folder).
+fn write_summaries(dir: &Path, summaries: &[TakeSummary]) -> anyhow::Result<()> {
     let mut text = Vec::new();
     for s in summaries {
         serde_json::to_writer(&mut text, s)?;
@@ -346,7 +340,7 @@ pub fn merge(args: &LibraryMergeArgs) -> anyhow::Result<ExitCode> {
     summaries.dedup_by(|a, b| a.input == b.input);
     std::fs::create_dir_all(&args.output)
         .with_context(|| format!("{}: cannot create", args.output.display()))?;
-    write_summaries(&args.output, &summaries, None)?;
+    write_summaries(&args.output, &summaries)?;
     let mut params = Params::default();
     if let Some(d) = args.motion_distance {
         params.threshold = d;
