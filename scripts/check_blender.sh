@@ -8,7 +8,8 @@
 # (the BVHs are 120.0048 Hz: fps 120), bone count, actions, timeline markers
 # (activities, events, episodes as an option), pose markers (segment boundaries and floor contacts on each
 # body's action), activity and episode strips and world positions against the EXPECT files.
-# Prints test_blender.py's report and a last line with the check's total time; exits non-zero on failure.
+# Then a library of the four samples (library build --to glb --names) whose clips must reach Blender named
+# after their motions. Prints test_blender.py's report and a last line with the check's total time; exits non-zero on failure.
 #   usage: scripts/check_blender.sh [OUT_DIR]   (default: a temporary directory, removed afterwards)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -40,8 +41,17 @@ for input in samples/xia_angry_13_000.bvh samples/pymo_AV_8Walk_Meredith_HVHA_Re
   fi
   pairs+=("$out/$stem.glb" "$out/$stem.expect.json" "$out/$stem.usda" "$out/$stem.expect.json")
 done
+# A library of the four samples, two motions named by hand: its exports' clips must reach Blender named
+# after their motions (issue 22: names reach the exports and Blender).
+cargo build --release --quiet --bin mocapseg
+printf 'walk\tsamples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh\ntennis serve\tsamples/kt_optitrack_tennis_serve.c3d\n' \
+  >"$out/names.tsv"
+target/release/mocapseg library build samples/xia_angry_13_000.bvh samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh \
+  samples/c3dorg-s03_gait-pig.c3d samples/kt_optitrack_tennis_serve.c3d --names "$out/names.tsv" --to glb \
+  -o "$out/library" 2>/dev/null
 status=0
-"$py" scripts/test_blender.py --quiet --extension "$zip" "${pairs[@]}" || status=$?
-printf 'check_blender: %s in %d s (build, extension zip installed, %d takes as GLB and USD imported through its operator and checked)\n' \
+"$py" scripts/test_blender.py --quiet --extension "$zip" --library "$out/library" --names "$out/names.tsv" \
+  "${pairs[@]}" || status=$?
+printf 'check_blender: %s in %d s (build, extension zip installed, %d takes as GLB and USD imported through its operator and checked, and a library of 4 takes)\n' \
   "$([ "$status" = 0 ] && echo OK || echo FAILED)" "$((SECONDS - start))" "$((${#pairs[@]} / 4))"
 exit "$status"

@@ -420,6 +420,52 @@ def check_file(glb, expect, heuristic, c, tag):
     return len(covered)
 
 
+def check_library(lib_dir, c, names):
+    """A library's exports (`library build --to glb`) through the installed operator: every activity of
+    every exported take, read from DIR/library.json (not from the file), is a timeline marker and an NLA
+    strip named after its motion at its start frame, and every motion named in NAMES (motion name ->
+    input it was tied to) reaches the strips of that take. Returns the number of takes imported."""
+    with open(os.path.join(lib_dir, "library.json")) as fh:
+        lib = json.load(fh)
+    motions = {m["id"]: m for m in lib["motions"]}
+    imported = 0
+    for take in lib["takes"]:
+        out = take.get("output")
+        if take["status"] != "ok" or not out or not out.endswith(".glb"):
+            continue
+        tag = "library %s" % out
+        reset_scene()
+        r = import_file(os.path.join(lib_dir, out))
+        imported += 1
+        markers = [(m.frame, m.name) for m in bpy.context.scene.timeline_markers]
+        strips = [s.name for o in bpy.data.objects for s in episode_strips(o)]
+        c.check(take["activities"], "%s: the take has no activities to check" % tag)
+        for a in take["activities"]:
+            m = motions.get(a["motion"])
+            if not c.check(m is not None, "%s: activity at %d names motion %r, not in the library"
+                           % (tag, a["start"], a["motion"])):
+                continue
+            want = m["name"]
+            c.check(a["label"] == want, "%s: activity at %d labelled %r, its motion is named %r"
+                    % (tag, a["start"], a["label"], want))
+            # a motion that recurs in one take gets ' #2', ' #3' on its second and later clips (the name cut
+            # to leave room, GltfDocument's rule); a strip is that clip name and ' @start', cut alike
+            clips = [cut(want)] + [cut(want, 63 - len(" #%d" % k)) + " #%d" % k for k in range(2, 100)]
+            at = " @%d" % a["start"]
+            c.check(any(f == a["start"] and n in clips for f, n in markers),
+                    "%s: no timeline marker %r at frame %d (markers %s)" % (tag, want, a["start"], markers[:8]))
+            c.check(any(cut(n, 63 - len(at)) + at in strips for n in clips),
+                    "%s: no NLA strip for motion %r at frame %d (strips %s)" % (tag, want, a["start"], strips[:8]))
+        for name, source in names.items():
+            if take["input"] == source:
+                c.check(any(s.startswith(cut(name, 40)) for s in strips),
+                        "%s: the motion named %r by --names is not a strip (strips %s)" % (tag, name, strips[:8]))
+        for w in r["warnings"]:
+            print("%s: warning: %s" % (tag, w))
+    c.check(imported > 0, "library %s: no take was exported as GLB" % lib_dir)
+    return imported
+
+
 def check_units(c):
     """The importer's pure helpers, against values worked out by hand."""
     import struct
@@ -545,6 +591,9 @@ def main():
     ap.add_argument("--extension", metavar="ZIP", help="install ZIP and import through its operator")
     ap.add_argument("--heuristics", help="default: all of mocapseg_import.HEURISTICS")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--library", metavar="DIR", help="also import DIR's exports (library build --to glb) and "
+                    "check their clips are named after their motions")
+    ap.add_argument("--names", metavar="FILE", help="the --names FILE DIR was built with (NAME<TAB>INPUT)")
     args = ap.parse_args()
     if args.extension and (args.fixtures or not args.pairs):
         ap.error("--extension takes FILE EXPECT pairs, not --fixtures (which tests the source tree's add-on)")
@@ -601,11 +650,22 @@ def main():
                     print("%s: %d checks, %d failed, %d strip-only positions, %.2f s"
                           % (tag, c.checks - before[0], len(c.failures) - before[1], covered, timings[-1]))
         extra = ""
+        if args.library:
+            names = {}
+            if args.names:
+                with open(args.names) as fh:
+                    for line in fh:
+                        if "\t" in line and not line.startswith("#"):
+                            n, source = line.rstrip("\n").split("\t", 1)
+                            names[n] = source.rsplit(":", 1)[0] if ":" in source and source.rsplit(":", 1)[1][:1].isdigit() else source
+            t0 = time.perf_counter()
+            n = check_library(args.library, c, names)
+            extra += ", library %d takes %.1f s" % (n, time.perf_counter() - t0)
         if tmp is not None:
             t0 = time.perf_counter()
             check_addon(pairs[0][0], c)
             check_extension(pairs[0][0], c)
-            extra = ", add-on + extension %.1f s" % (time.perf_counter() - t0)
+            extra += ", add-on + extension %.1f s" % (time.perf_counter() - t0)
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
