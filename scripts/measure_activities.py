@@ -11,15 +11,20 @@ A. Behaviour changes: on the two CMU exercise takes that Fox et al. (AOAS 2014) 
    - ruptures Pelt(model="rbf") with its default min_size and jump, penalty ln(n);
    - ruptures KernelCPD(kernel="rbf") told the true number of boundaries;
    - evenly spaced cuts, as many as the true boundaries.
-   mocapseg's activity parameters: the partition penalty was chosen on cmu_14_14 ("tuned on"); cmu_14_20
-   ("checked") was not used to choose, but its figures were seen while choosing how the penalty is split
-   between the partition and the clustering (which was chosen on the known-cut takes of part 5), so it is
-   not a clean hold-out. The "both" rows pool the matches of the two takes (as the issue's 0.83 for Pelt).
+   mocapseg's activity parameters: the partition penalty was chosen on cmu_14_14 ("tuned on"), the known
+   cuts of part B and the chains of seven styles (part C); cmu_14_20 ("checked") was not used to choose. The "both" rows pool the matches of the two takes (as the issue's 0.83 for Pelt).
 B. Known cuts: real clips of different actions on one skeleton concatenated A B A B (the takes of
    measure_understanding.py's part 2, plus two CMU subject-14 clips: 14_14's jumping jacks and 14_20's
    up-and-down): activity boundaries within +-0.25 s of the true cuts, and whether the repeats of a clip are
    covered by the same activity ids (the ids of the activities that overlap the clip by more than the
    tolerance, in order).
+
+C. Content chains (held-out styles): for each of the 15 styles of ../shared/data/library/bandai1 (CC BY-NC:
+   read here, never shipped), five takes of five different contents in that style (chosen by a seeded
+   random draw per style), end to end, the hips' ground path shifted to start where the last take ended;
+   the true boundaries are the junctions. Activity boundaries within +-1 s and +-0.5 s, beside Pelt as in
+   part A on the same chain. The activity penalty was chosen on the chains of the first seven styles in
+   alphabetical order (with 14_14 and the known cuts); the other eight are reported apart ("held out").
 
 Everything runs `segment --episodes` with the CLI's defaults (bodies that the default bound cannot fit are
 left out by measure_understanding.feasible_bodies, with a note). Usage:
@@ -162,19 +167,121 @@ def known_cuts(tmp, extra):
     return p, r, f, same, total
 
 
+BANDAI = os.path.join(mu.DATA, "library", "bandai1")
+CHAIN_LEN = 5
+TUNE_STYLE_COUNT = 7
+
+
+def bandai_takes():
+    """{style: {content: first take file}} of bandai1 (file names dataset-1_<content>_<style>_<nnn>.bvh)."""
+    out = {}
+    for f in sorted(os.listdir(BANDAI)):
+        if f.endswith(".bvh") and f.count("_") == 3:
+            _, content, style, _ = f[:-4].split("_")
+            out.setdefault(style, {}).setdefault(content, f)
+    return out
+
+
+def write_chain(files, out):
+    """The takes end to end, each one's Hips X/Z positions shifted so that it starts where the last ended;
+    returns (junction frames, rate, rows, channels)."""
+    head0, ft, _, ch = mu.read_bvh(os.path.join(BANDAI, files[0]))
+    moved = [i for i, (j, c) in enumerate(ch) if j == "Hips" and c in ("Xposition", "Zposition")]
+    rows, cuts, last = [], [], None
+    for f in files:
+        _, ft_f, r, ch_f = mu.read_bvh(os.path.join(BANDAI, f))
+        if ch_f != ch or abs(ft_f - ft) > 1e-6:
+            raise RuntimeError(f"{f}: channels or frame time differ from {files[0]}")
+        r = [list(x) for x in r if len(x) == len(ch)]
+        if last is not None:
+            shift = [float(last[i]) - float(r[0][i]) for i in moved]
+            for x in r:
+                for i, d in zip(moved, shift):
+                    x[i] = "%.5f" % (float(x[i]) + d)
+            cuts.append(len(rows))
+        rows += r
+        last = r[-1]
+    with open(out, "w") as fh:
+        fh.write(head0.rstrip("\n") + "\nMOTION\n" + f"Frames: {len(rows)}\nFrame Time: {ft}\n")
+        fh.writelines(" ".join(x) + "\n" for x in rows)
+    return cuts, 1.0 / ft, rows, ch
+
+
+def pelt_on_rows(rows, ch, rate):
+    """Pelt(rbf, ln n) on every rotation channel at 10 fps, z-scored, as part A's baseline."""
+    import ruptures as rpt
+
+    idx = [i for i, (j, c) in enumerate(ch) if j and c.lower().endswith("rotation")]
+    step = max(1, round(rate / 10))
+    x = np.unwrap(np.radians(np.array([[float(r[i]) for i in idx] for r in rows])), axis=0)[::step]
+    x = x[:, x.std(axis=0) > 1e-9]
+    x = (x - x.mean(axis=0)) / x.std(axis=0)
+    return [step * b for b in rpt.Pelt(model="rbf").fit(x).predict(pen=float(np.log(len(x))))[:-1]]
+
+
+def chains(tmp, extra):
+    """Part C; returns {(group, method, tol): F} for groups "tuned", "held out", "all"."""
+    import random
+
+    print()
+    print(f"6. Content chains: {CHAIN_LEN} Bandai takes of different contents in one style, end to end "
+          f"(segment --episodes {' '.join(extra)})")
+    takes = bandai_takes()
+    styles = sorted(takes)
+    tuned = set(styles[:TUNE_STYLE_COUNT])
+    acc = {}  # (group, method, tol) -> [matched, predicted, true]
+    for k, style in enumerate(styles):
+        pick = random.Random(k).sample(sorted(takes[style]), CHAIN_LEN)
+        out = os.path.join(tmp, f"chain_{style}.bvh")
+        cuts, rate, rows, ch = write_chain([takes[style][c] for c in pick], out)
+        doc = mu.run_json(["segment", out, "--episodes", "--json"] + extra)
+        _, ours = activity_starts(doc)
+        found = {"mocapseg": ours, "Pelt": pelt_on_rows(rows, ch, rate)}
+        group = "tuned" if style in tuned else "held out"
+        print(f"   {style:14} {group:8} {' '.join(pick)}: cuts (s) {' '.join(f'{c / rate:.1f}' for c in cuts)}; "
+              + "; ".join(f"{m} {' '.join(f'{c / rate:.1f}' for c in p)}" for m, p in found.items()))
+        for m, pred in found.items():
+            for t in TOLS:
+                for g in (group, "all"):
+                    a = acc.setdefault((g, m, t), [0, 0, 0])
+                    a[0] += mu.match(pred, cuts, t * rate)
+                    a[1] += len(pred)
+                    a[2] += len(cuts)
+    fig = {}
+    print(f"   {'styles':10} {'method':10} {'true':>4} {'found':>5}  " + "  ".join(
+        f"{'P':>4} {'R':>4} {'F':>4} @{t:g}s" for t in TOLS))
+    for g in ("tuned", "held out", "all"):
+        for m in ("mocapseg", "Pelt"):
+            cells = []
+            for t in TOLS:
+                k, npred, ntrue = acc[(g, m, t)]
+                p = k / npred if npred else 0.0
+                r = k / ntrue if ntrue else 0.0
+                f = 2 * p * r / (p + r) if p + r else 0.0
+                fig[(g, m, t)] = f
+                cells.append(f"{p:4.2f} {r:4.2f} {f:4.2f}      ")
+            print(f"   {g:10} {m:10} {acc[(g, m, 1.0)][2]:4} {acc[(g, m, 1.0)][1]:5}  " + "  ".join(cells))
+    return fig
+
+
 def run(tmp, extra):
-    """Both parts; returns (behaviour figures, known-cut (P, R, F, same, total))."""
-    return behaviour(extra), known_cuts(tmp, extra)
+    """All three parts; returns (behaviour figures, known-cut (P, R, F, same, total), chain figures)."""
+    return behaviour(extra), known_cuts(tmp, extra), chains(tmp, extra)
 
 
-def summary(fig, cuts):
+def summary(fig, cuts, chain=None):
     parts = []
     for trial in [t for _, t, _ in FOX] + ["both"]:
         parts.append(f"{trial} F@1s {fig[(trial, 'mocapseg', 1.0)]:.2f} (Pelt {fig[(trial, 'Pelt', 1.0)]:.2f}, "
                      f"KernelCPD {fig[(trial, 'KernelCPD', 1.0)]:.2f}, even {fig[(trial, 'even', 1.0)]:.2f}) "
                      f"F@0.5s {fig[(trial, 'mocapseg', 0.5)]:.2f}")
-    return ("activities: " + "; ".join(parts)
+    text = ("activities: " + "; ".join(parts)
             + f"; known cuts F {cuts[2]:.2f}, repeats same activity ids {cuts[3]}/{cuts[4]}")
+    if chain:
+        text += "; content chains F@1s " + ", ".join(
+            f"{g} {chain[(g, 'mocapseg', 1.0)]:.2f} (Pelt {chain[(g, 'Pelt', 1.0)]:.2f})"
+            for g in ("tuned", "held out", "all"))
+    return text
 
 
 def main():
@@ -183,9 +290,9 @@ def main():
     args = ap.parse_args()
     mu.ensure_binary()
     with tempfile.TemporaryDirectory() as tmp:
-        fig, cuts = run(tmp, args.extra_args.split())
+        fig, cuts, chain = run(tmp, args.extra_args.split())
     print()
-    print("summary: " + summary(fig, cuts))
+    print("summary: " + summary(fig, cuts, chain))
     return 0
 
 

@@ -661,7 +661,7 @@ def main():
         hs, hr = repetition_held_out(extra)
         import measure_activities  # parts 4 and 5: activities against people and known cuts
 
-        act_fig, act_cuts = measure_activities.run(tmp, extra)
+        act_fig, act_cuts, act_chains = measure_activities.run(tmp, extra)
     print()
     print(f"summary: gait events hit {g:.2f} (even {ge:.2f}, random {gr:.2f}), with default bodies and solver "
           f"{gd:.2f} (chance {gdr:.2f}, x{gd / max(gdr, 1e-9):.1f}); known cuts whole-body "
@@ -671,7 +671,7 @@ def main():
           f"(shuffled {hr:.2f})")
     print("summary: gait events at the ends of the foot bodies' contacts (defaults): " + "; ".join(
         f"{k} {h:.2f} (chance {c:.2f}, x{h / max(c, 1e-9):.1f}, {n} events)" for k, (h, c, n) in gc.items()))
-    print("summary: " + measure_activities.summary(act_fig, act_cuts))
+    print("summary: " + measure_activities.summary(act_fig, act_cuts, act_chains))
     return 0
 
 

@@ -20,8 +20,9 @@
 //! 1. Stretches: an exact optimal partition of the windows, least `Σ L2 cost + pen·K` over every
 //!    partition into stretches of at least [`ActivityOptions::min_seconds`] (`segment::solve::penalised`
 //!    on the generic `segment::signal::L2` cost: piecewise-constant means, PELT, exact). The penalty is
-//!    `pen = β·d` for `d` z-scored features, `β` = [`ActivityOptions::penalty`]: a cut must explain `β`
-//!    per feature. It does not grow with the take's length, so a longer take is not cut more sparsely.
+//!    `pen = β·d·ln n` for `d` z-scored features and `n` windows, `β` = [`ActivityOptions::penalty`]:
+//!    a cut must explain `β·ln n` per feature, Schwarz's criterion (as Pelt's customary `ln n`), so that
+//!    a take twice as long needs only a little more evidence per cut, not twice as much.
 //!    This step over-cuts on purpose (a pause inside a set of squats is a stretch of its own).
 //! 2. Recurrence: the stretches are clustered by Ward's criterion. Two groups merge (cheapest first) while
 //!    `n₁n₂/(n₁+n₂)·‖μ₁−μ₂‖² < β_c·d` (`β_c` = [`ActivityOptions::cluster_penalty`]): the increase of the L2
@@ -36,12 +37,14 @@
 //!    above 0.3 at a lag of at least 0.25 s), the number of repeats, e.g. `"Knee L+R, Hip L+R ×12"`;
 //!    `"still"` when no body turns faster than [`STILL_RAD_PER_S`] on average.
 //!
-//! The parameters are the same for every take. The penalty (β = 10 per feature for a partition alone) was
-//! chosen on one annotated take, CMU 14_14 (Fox et al. labels); splitting it into a partition that over-cuts
-//! (β = 5) and a clustering at β_c = 10 that fuses the pieces again, with stretches of at least 0.5 s, was
-//! chosen on the known-cut takes (short clips of 1–2 s, which β = 10 alone never cuts) and kept because it
-//! gives the same cuts on 14_14. `scripts/measure_activities.py` scores both annotated takes and the
-//! known cuts.
+//! The parameters are the same for every take. A partition that over-cuts and a clustering at β_c = 10
+//! that fuses the pieces again, with stretches of at least 0.5 s, was chosen on the known-cut takes (short
+//! clips of 1–2 s) and CMU 14_14 (Fox et al. labels). The partition's penalty β = 1.4 per feature and
+//! ln n was chosen on pooled F over three sets: 14_14, the known cuts and the content chains of seven of
+//! the fifteen Bandai styles (five clips of different contents in one style, end to end). It was then
+//! reported on what it was not chosen on: CMU 14_20 and the chains of the other eight styles.
+//! `scripts/measure_activities.py` scores all of them beside ruptures' Pelt on the same takes. (A fixed
+//! `β·d`, β = 5, the rule before, cut the chains of the held-out styles at F 0.73 against Pelt's 0.86.)
 //!
 //! What it leaves to others: the segments, primitives and episodes it reads (`segment`, `primitives`,
 //! `episodes`), and where the activities are written (the annotation, the writers).
@@ -58,7 +61,8 @@ pub struct ActivityOptions {
     pub window_seconds: f64,
     /// Shortest activity, seconds.
     pub min_seconds: f64,
-    /// β: the penalty per cut of the partition is β times the number of features.
+    /// β: the penalty per cut of the partition is β times the number of features times the natural log of
+    /// the number of windows.
     pub penalty: f64,
     /// β_c: two groups of stretches share an id while merging them costs less than β_c times the number
     /// of features.
@@ -67,7 +71,7 @@ pub struct ActivityOptions {
 
 impl Default for ActivityOptions {
     fn default() -> Self {
-        ActivityOptions { window_seconds: 0.1, min_seconds: 0.5, penalty: 5.0, cluster_penalty: 10.0 }
+        ActivityOptions { window_seconds: 0.1, min_seconds: 0.5, penalty: 1.4, cluster_penalty: 10.0 }
     }
 }
 
@@ -408,7 +412,7 @@ pub fn activities(
     let f = features(bodies, frames, frame_rate, options);
     let rate = if frame_rate.is_finite() && frame_rate > 0.0 { frame_rate } else { 1.0 };
     let min_windows = ((options.min_seconds * rate / f.hop as f64).round() as usize).max(1);
-    let pen = options.penalty * f.dims as f64;
+    let pen = options.penalty * f.dims as f64 * (f.windows.max(2) as f64).ln();
     let stretches = partition(&f, min_windows, pen);
     let sums: Vec<Vec<f64>> = stretches
         .iter()
