@@ -22,6 +22,8 @@ about real captures. Prints tables and one summary line with three figures:
    figure with the symbols shuffled among that body's segments. A cycle's string is the body's primitive
    occurrences (runs of adjacent segments with one symbol) whose middle frame falls in the cycle.
 
+7. (scripts/measure_library.py part D) the repeated cycles of six takes built as one library: how often a
+   cycle's motion is its activity's, and consecutive cycles within the motion distance of each other.
 4. and 5. (scripts/measure_activities.py): whole-body activity boundaries against the Fox et al. labels of
    two CMU exercise takes, beside ruptures Pelt / KernelCPD / evenly spaced cuts, and against known cuts.
 
@@ -662,6 +664,9 @@ def main():
         import measure_activities  # parts 4 and 5: activities against people and known cuts
 
         act_fig, act_cuts, act_chains = measure_activities.run(tmp, extra)
+        import measure_library  # part 7: repeated cycles across a library: the same motion?
+
+        lib_same, lib_close = measure_library.repetition(tmp)
     print()
     print(f"summary: gait events hit {g:.2f} (even {ge:.2f}, random {gr:.2f}), with default bodies and solver "
           f"{gd:.2f} (chance {gdr:.2f}, x{gd / max(gdr, 1e-9):.1f}); known cuts whole-body "
@@ -672,6 +677,8 @@ def main():
     print("summary: gait events at the ends of the foot bodies' contacts (defaults): " + "; ".join(
         f"{k} {h:.2f} (chance {c:.2f}, x{h / max(c, 1e-9):.1f}, {n} events)" for k, (h, c, n) in gc.items()))
     print("summary: " + measure_activities.summary(act_fig, act_cuts, act_chains))
+    print(f"summary: repeated cycles in a library of six takes: the same motion {lib_same:.2f}, consecutive "
+          f"cycles within the motion distance {lib_close:.2f}")
     return 0
 
 

@@ -449,3 +449,42 @@ fn c3d_marker_groups_are_named_after_what_they_hold() {
         v["bodies"].as_array().unwrap().iter().map(|b| b["name"].as_str().unwrap()).collect();
     assert!(names.iter().any(|n| n.starts_with('M') && n.contains('+')), "{names:?}");
 }
+
+#[test]
+fn fill_gaps_fills_a_marker_take_before_its_summary_and_flags_it_in_the_export() {
+    let Some(c3d) = shared_data::path("c3d/c3dorg-s00_codamotion_gaitwands_1997.c3d") else { return };
+    let bvh = PathBuf::from("samples/xia_angry_13_000.bvh");
+    let filled_stretches = |dir: &Path| -> usize {
+        let lib: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("library.json")).unwrap()).unwrap();
+        let out = take(&lib, &c3d)["output"].as_str().unwrap().to_string();
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(out)).unwrap()).unwrap();
+        doc["animations"][0]["extras"]["mocapseg"]["filled"]
+            .as_array()
+            .map(|m| m.iter().map(|x| x["stretches"].as_array().map_or(0, Vec::len)).sum())
+            .unwrap_or(0)
+    };
+    let dir = tmp("library-fill");
+    let plain = dir.join("plain");
+    let (o, _) = build(&[c3d.clone(), bvh.clone()], &plain, &["--to", "gltf"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(filled_stretches(&plain), 0, "nothing is filled without --fill-gaps");
+    let filled = dir.join("filled");
+    let (o, lib) = build(&[c3d.clone(), bvh.clone()], &filled, &["--to", "gltf", "--fill-gaps"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(filled_stretches(&filled) > 0, "the export lists no filled stretch");
+    // the skeleton take beside it is analysed and exported as it is
+    assert_eq!(take(&lib, &bvh)["status"], "ok");
+    // --max-gap without --fill-gaps is a usage error
+    let o = bin()
+        .args(["library", "build"])
+        .arg(&bvh)
+        .arg("-o")
+        .arg(dir.join("x"))
+        .args(["--max-gap", "0.2"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--max-gap applies to --fill-gaps"), "{}", stderr(&o));
+}

@@ -39,6 +39,7 @@ pub fn build(args: &LibraryBuildArgs) -> anyhow::Result<ExitCode> {
     if args.analysis.rate.is_some() {
         return Err(usage("--rate applies to CSV/NPY signals; a library holds captures"));
     }
+    args.fill.check()?;
     if args.shard_count.is_some() && args.shard != Some(Shard::Auto) {
         return Err(usage("--shard-count applies to --shard auto"));
     }
@@ -158,10 +159,16 @@ type Exported = (Option<String>, Option<String>);
 /// One take's summary, or its failure.
 fn summarise(args: &LibraryBuildArgs, options: &mocapseg::analysis::Options, f: &Path) -> TakeSummary {
     let input = f.to_string_lossy().into_owned();
-    let take = match args.read.load(f) {
+    let mut take = match args.read.load(f) {
         Ok(t) => t,
         Err(e) => return TakeSummary::failed(&input, "failed", e.to_string()),
     };
+    // the summary sees what the export will hold: the filled samples as data with --fill-gaps
+    if let Some((_, notes)) = args.fill.apply(&mut take, f) {
+        for n in notes {
+            eprintln!("mocapseg: warning: {n}");
+        }
+    }
     match mocapseg::analysis::analyse_take(&take, options) {
         Ok((annotation, _)) => mocapseg::analysis::summarise(&take, options, &annotation, &input),
         Err(mocapseg::Error::NothingToSegment(why)) => {
@@ -183,8 +190,12 @@ fn export(
     lib: &Library,
     k: usize,
 ) -> anyhow::Result<Exported> {
-    let take = args.read.load(f)?;
+    let mut take = args.read.load(f)?;
+    let filled = args.fill.apply(&mut take, f).map(|(filled, _)| filled);
     let (mut annotation, _) = mocapseg::analysis::analyse_take(&take, options)?;
+    if let Some(filled) = filled {
+        annotation.filled = filled; // the export and the report flag what was filled
+    }
     let entry = &lib.takes[k];
     if let Some(wb) = annotation.whole_body.as_mut() {
         for a in &mut wb.activities {

@@ -137,6 +137,10 @@ pub struct LibraryBuildArgs {
     pub analysis: AnalysisArgs,
     #[command(flatten)]
     pub read: InputArgs,
+    /// `--fill-gaps [--max-gap S]`: marker takes' gaps filled before they are analysed and exported, as
+    /// `convert --fill-gaps` does (skeleton takes in the library are left as they are).
+    #[command(flatten)]
+    pub fill: fill::FillArgs,
 }
 
 #[derive(Debug, Args)]
