@@ -227,9 +227,9 @@ def repetition(tmp):
     out = os.path.join(tmp, "repetition")
     build(files, out)
     example = os.path.join(mu.ROOT, "target", "release", "examples", "library_cycles")
-    if not os.path.exists(example):
-        subprocess.run(["cargo", "build", "--release", "--quiet", "--example", "library_cycles"], cwd=mu.ROOT,
-                       check=True)
+    # always: a no-op when it is up to date, and an example built before a change would measure the old code
+    subprocess.run(["cargo", "build", "--release", "--quiet", "--example", "library_cycles"], cwd=mu.ROOT,
+                   check=True)
     p = subprocess.run([example, out, *files], capture_output=True, text=True, check=True)
     print()
     print("D. Repetition: repeated cycles (whole-body episodes of one activity, >= 3) and their motions")

@@ -67,8 +67,8 @@ TOL_SECONDS = 0.25
 
 
 def ensure_binary():
-    if not os.path.exists(BIN):
-        subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
+    # always: a no-op when it is up to date, and a binary built before a change would measure the old code
+    subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
 
 
 def run_json(args):
