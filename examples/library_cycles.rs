@@ -101,12 +101,24 @@ fn main() -> anyhow::Result<()> {
                         .is_some_and(|d| d <= lib.settings.threshold)
                 })
                 .count();
+            // a walk's whole-body cycles are its steps, left then right: a cycle and the one after next
+            // are the same phase
+            let close2 = summary
+                .activities
+                .windows(3)
+                .filter(|w| {
+                    w[0].descriptor
+                        .distance(&w[2].descriptor, scale, missing)
+                        .is_some_and(|d| d <= lib.settings.threshold)
+                })
+                .count();
             out.push(json!({
                 "activity": [a.start, a.end],
                 "cycles": cycles.len(),
                 "motions": motions,
                 "same_motion": most as f64 / motions.len() as f64,
                 "consecutive_within_distance": close as f64 / (summary.activities.len() - 1) as f64,
+                "next_but_one_within_distance": close2 as f64 / (summary.activities.len() - 2) as f64,
             }));
         }
         println!("{}", json!({ "input": f, "activities": out }));

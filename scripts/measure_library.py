@@ -233,19 +233,21 @@ def repetition(tmp):
     p = subprocess.run([example, out, *files], capture_output=True, text=True, check=True)
     print()
     print("D. Repetition: repeated cycles (whole-body episodes of one activity, >= 3) and their motions")
-    same = close = n = 0
+    same = close = close2 = n = 0
     for line in p.stdout.splitlines():
         t = json.loads(line)
         for a in t["activities"]:
             n += a["cycles"]
             same += a["same_motion"] * a["cycles"]
             close += a["consecutive_within_distance"] * a["cycles"]
+            close2 += a["next_but_one_within_distance"] * a["cycles"]
             print(f"   {os.path.basename(t['input']):38} frames {a['activity'][0]:5}-{a['activity'][1]:5} "
-                  f"cycles {a['cycles']:3}  same motion {a['same_motion']:.2f}  consecutive within distance "
-                  f"{a['consecutive_within_distance']:.2f}")
+                  f"cycles {a['cycles']:3}  same motion {a['same_motion']:.2f}  within distance: the next "
+                  f"{a['consecutive_within_distance']:.2f}, the next but one {a['next_but_one_within_distance']:.2f}")
     if n:
-        print(f"   over {n} cycles: same motion {same / n:.2f}, consecutive within distance {close / n:.2f}")
-    return (same / n, close / n) if n else (0.0, 0.0)
+        print(f"   over {n} cycles: same motion {same / n:.2f}; within the motion distance of the next cycle "
+              f"{close / n:.2f}, of the next but one (a walk's steps alternate sides) {close2 / n:.2f}")
+    return (same / n, close / n, close2 / n) if n else (0.0, 0.0, 0.0)
 
 
 def peak_rss_kb(args):
@@ -304,7 +306,8 @@ def main():
     print()
     print(f"summary: bandai P@1 {a['mocapseg library (similar)'][2]} (peer {a['1-NN channel statistics'][2]}), "
           f"NMI {n:.3f}; cmu cross-take Hamming {ours:.3f} (HMM best {best:.3f}, median {median:.3f}); "
-          f"repeated cycles with their activity's motion {rep[0]:.2f}, consecutive within distance {rep[1]:.2f}")
+          f"repeated cycles with their activity's motion {rep[0]:.2f}, within distance of the next {rep[1]:.2f}, "
+          f"of the next but one {rep[2]:.2f}")
     return 0
 
 

@@ -666,7 +666,7 @@ def main():
         act_fig, act_cuts, act_chains = measure_activities.run(tmp, extra)
         import measure_library  # part 7: repeated cycles across a library: the same motion?
 
-        lib_same, lib_close = measure_library.repetition(tmp)
+        lib_same, lib_close, lib_close2 = measure_library.repetition(tmp)
     print()
     print(f"summary: gait events hit {g:.2f} (even {ge:.2f}, random {gr:.2f}), with default bodies and solver "
           f"{gd:.2f} (chance {gdr:.2f}, x{gd / max(gdr, 1e-9):.1f}); known cuts whole-body "
@@ -677,8 +677,8 @@ def main():
     print("summary: gait events at the ends of the foot bodies' contacts (defaults): " + "; ".join(
         f"{k} {h:.2f} (chance {c:.2f}, x{h / max(c, 1e-9):.1f}, {n} events)" for k, (h, c, n) in gc.items()))
     print("summary: " + measure_activities.summary(act_fig, act_cuts, act_chains))
-    print(f"summary: repeated cycles in a library of six takes: the same motion {lib_same:.2f}, consecutive "
-          f"cycles within the motion distance {lib_close:.2f}")
+    print(f"summary: repeated cycles in a library of six takes: the same motion {lib_same:.2f}; within the "
+          f"motion distance of the next cycle {lib_close:.2f}, of the next but one {lib_close2:.2f}")
     return 0
 
 
