@@ -227,7 +227,7 @@ fn bad_input_files_exit_1_and_success_exits_0() {
 #[test]
 fn key_error_is_refused_for_formats_that_key_every_frame() {
     let d = tmp("keys");
-    for ext in ["bvh", "c3d", "trc", "usda"] {
+    for ext in ["bvh", "c3d", "trc"] {
         let out = d.join(format!("out.{ext}"));
         let o = run(&[
             "convert",
@@ -239,7 +239,10 @@ fn key_error_is_refused_for_formats_that_key_every_frame() {
         ]);
         let err = usage_error(&o, ext);
         assert!(
-            err.contains("--key-error") && err.contains(".glb") && err.contains(&format!("out.{ext}")),
+            err.contains("--key-error")
+                && err.contains(".glb")
+                && err.contains(".usda")
+                && err.contains(&format!("out.{ext}")),
             "{err}"
         );
         assert!(!out.exists(), "{ext}: a refused conversion wrote its output");

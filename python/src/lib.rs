@@ -524,6 +524,7 @@ fn convert(
             a.read.check()?;
         }
         let analysis = a.analysis.options(false)?;
+        cli::convert::check_key_error(a.key_error, &dst)?;
         mocapseg::write::check_not_input(&path, &dst)?;
         let take = take_of(&src, &a.read, &flags)?;
         a.analysis.check_format(&path, take.source.format)?;
@@ -542,8 +543,9 @@ fn convert(
             }
         }
         if let Some(d) = a.key_error {
-            // sparse keys as `convert --key-error`; write_any refuses them for formats that key every frame
-            write.keys = Some(mocapseg::segment::keys::key_frames(&take, d)?);
+            // sparse keys as `convert --key-error` chooses them for the output's format
+            let format = mocapseg::write::OutputFormat::from_path(&dst)?;
+            write.keys = Some(mocapseg::write::sparse_keys(&take, format, d)?);
         }
         mocapseg::write::write_any(&take, &dst, &write)?;
         let mut warnings = cli::path_warnings(&take, &path);

@@ -96,10 +96,10 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         return Err(usage("--rate applies to CSV/NPY signals; batch reads captures, which state their rate"));
     }
     if let Some(d) = args.key_error
-        && !matches!(args.to.as_str(), "glb" | "gltf")
+        && !matches!(args.to.as_str(), "glb" | "gltf" | "usda")
     {
         return Err(usage(format!(
-            "--key-error {d} applies to --to glb and --to gltf; {} keeps a key at every frame",
+            "--key-error {d} applies to --to glb, gltf and usda; {} keeps a key at every frame",
             args.to
         )));
     }
@@ -295,7 +295,8 @@ fn convert_one(
         }
         let (mut write_options, notes) = super::convert::annotate(&take, input, analysis)?;
         if let Some(d) = args.key_error {
-            write_options.keys = Some(mocapseg::segment::keys::key_frames(&take, d)?);
+            let format = mocapseg::write::OutputFormat::from_path(out)?;
+            write_options.keys = Some(mocapseg::write::sparse_keys(&take, format, d)?);
         }
         report.warnings.extend(notes);
         if let Some((filled, fill_notes)) = filled {

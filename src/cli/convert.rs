@@ -9,16 +9,7 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     args.read.check()?;
     args.fill.check()?;
     let analysis = args.analysis.options(false)?;
-    if let Some(d) = args.key_error {
-        use mocapseg::write::OutputFormat;
-        let format = mocapseg::write::OutputFormat::from_path(&args.output)?;
-        if !matches!(format, OutputFormat::Glb | OutputFormat::Gltf) {
-            return Err(super::usage(format!(
-                "--key-error {d} applies to .glb and .gltf outputs; {} keeps a key at every frame",
-                args.output.display()
-            )));
-        }
-    }
+    check_key_error(args.key_error, &args.output)?;
     mocapseg::write::check_not_input(&args.input, &args.output)?;
     let mut take = args.read.load(&args.input)?;
     args.read.check_format(&args.input, take.source.format)?;
@@ -32,7 +23,8 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
         notes.extend(fill_notes);
     }
     if let Some(d) = args.key_error {
-        options.keys = Some(mocapseg::segment::keys::key_frames(&take, d)?);
+        let format = mocapseg::write::OutputFormat::from_path(&args.output)?;
+        options.keys = Some(mocapseg::write::sparse_keys(&take, format, d)?);
     }
     mocapseg::write::write_any(&take, &args.output, &options)?;
     // printed once the output is written: a refusal is its one line, without the warnings that led to it
@@ -41,6 +33,21 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
         eprintln!("mocapseg: warning: {n}");
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--key-error D` is a usage error (exit 2) for an output that keeps a key at every frame (BVH, C3D,
+/// TRC); `convert` and the Python `convert` ask it before reading anything.
+pub fn check_key_error(key_error: Option<f64>, output: &Path) -> anyhow::Result<()> {
+    if let Some(d) = key_error {
+        let format = mocapseg::write::OutputFormat::from_path(output)?;
+        if format.key_times().is_none() {
+            return Err(super::usage(format!(
+                "--key-error {d} applies to .glb, .gltf and .usda outputs; {} keeps a key at every frame",
+                output.display()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The write options for a take, with the analysis's annotation when one is asked (shared by `convert`

@@ -7,7 +7,7 @@
 //! the range check, not the parser, answers.
 
 mod batch;
-mod convert;
+pub mod convert;
 mod episodes;
 mod fill;
 mod inspect;
@@ -344,9 +344,10 @@ pub struct ConvertArgs {
     /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh, .c3d or .trc.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Sparse keys (.glb, .gltf): every channel keeps only the keys it needs so that every joint's (or
-    /// marker's) world position, interpolated as a glTF reader does, stays within D metres of the
-    /// key-per-frame export at every frame. Example: --key-error 0.001 (1 mm).
+    /// Sparse keys (.glb, .gltf, .usda): every channel keeps only the keys it needs (in .usda, every
+    /// joint's rotations share their time samples, likewise translations and markers) so that every
+    /// joint's (or marker's) world position, interpolated as a glTF or USD reader does, stays within D
+    /// metres of the key-per-frame export at every frame. Example: --key-error 0.001 (1 mm).
     #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
     pub key_error: Option<f64>,
     #[command(flatten)]
@@ -458,7 +459,7 @@ pub struct BatchArgs {
     /// Output format.
     #[arg(long, default_value = "glb", value_parser = ["glb", "gltf", "usda", "bvh", "c3d", "trc"])]
     pub to: String,
-    /// Sparse keys within D metres of every world position (--to glb or gltf), as `convert --key-error`.
+    /// Sparse keys within D metres of every world position (--to glb, gltf or usda), as `convert --key-error`.
     #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
     pub key_error: Option<f64>,
     /// Convert only shard I of N (1-based) of the sorted file list, e.g. for a cluster job array; `auto`

@@ -42,8 +42,14 @@
 //! and skipped when a monotone lower bound (`g`, from triples of frames) proves it infeasible; only the
 //! edges in between are interpolated frame by frame, and stop at the first frame above the bound.
 //!
-//! What it does not do: write files (the writers take the [`KeyFrames`] and write those keys), or choose
-//! keys for USD's shared time samples.
+//! Shared times ([`KeyTimes::Shared`], for USD, whose `SkelAnimation` arrays hold every joint at each
+//! time sample): the shares are the same, and one set of frames is chosen for all the rotations, one for
+//! all the translations and one for all the markers, the fewest at which every channel of the set holds
+//! its own share (the same exact solver, on the cost "the worst channel's error, in its share"). Marker
+//! edges never span a change of the set of visible markers (USD holds `ids` and interpolates `points`
+//! only between arrays of one length), except between neighbouring frames.
+//!
+//! What it does not do: write files (the writers take the [`KeyFrames`] and write those keys).
 
 #![allow(clippy::needless_range_loop)]
 
@@ -61,11 +67,27 @@ pub const MAX_SPAN: usize = 4096;
 /// The margin kept below the user's bound for readers that interpolate and pose in f32.
 const MARGIN: f64 = 1e-3;
 
+/// Whether each channel has key times of its own (glTF: one sampler per channel) or the channels of one
+/// kind share them (USD: a `SkelAnimation`'s `rotations` and `translations`, and a `Points` prim's
+/// `points`, are arrays over every joint or marker, time-sampled as a whole).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KeyTimes {
+    /// Every channel keeps only its own keys.
+    PerChannel,
+    /// Every joint's rotation shares one set of frames, every translation another, every marker a third:
+    /// the fewest frames at which all of them, each interpolated between those frames, hold their
+    /// shares (the same exact L∞ solver on the cost "every channel within its share").
+    Shared,
+}
+
 /// The frames each animated channel keeps, and what they cost.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KeyFrames {
     /// Frames of the take.
     pub frames: usize,
+    /// Per channel or shared by every channel of a kind (then `rotations`, `translations` and `markers`
+    /// each hold one list repeated for every joint or marker).
+    pub times: KeyTimes,
     /// The bound asked for, metres.
     pub bound: f64,
     /// The factor the proven shares were multiplied by (1: not widened; see [`key_frames`]).
@@ -273,7 +295,8 @@ struct Channel<'a> {
     values: &'a [f64],
     dim: usize,
     times: &'a [f64],
-    /// Metres per unit of the value's error (a rotation's lever arm; 1 for positions).
+    /// Metres per unit of the value's error (a rotation's lever arm; 1 for positions), or budgets per
+    /// unit where channels share their keys ([`Together`]).
     scale: f64,
     /// The bound the solver is asked: `column_both` may stop scanning an edge once it is above it.
     cut: f64,
@@ -320,7 +343,7 @@ impl<'a> Channel<'a> {
         if dim == 3 {
             let (a, b, y) = (get(i), get(k), get(j));
             let d: f64 = (0..3).map(|c| (y[c] - (a[c] + u * (b[c] - a[c]))).powi(2)).sum::<f64>().sqrt();
-            d * 0.5 * (1.0 - 1e-9)
+            scale * d * 0.5 * (1.0 - 1e-9)
         } else {
             let a: [f64; 4] = get(i).try_into().unwrap();
             let b: [f64; 4] = get(k).try_into().unwrap();
@@ -340,7 +363,10 @@ impl<'a> Channel<'a> {
         let u = (self.times[t] - self.times[a]) / (self.times[b] - self.times[a]);
         let (pa, pb, y) = (self.at(a), self.at(b), self.at(t));
         match rot {
-            None => (0..3).map(|c| (y[c] - (pa[c] + u * (pb[c] - pa[c]))).powi(2)).sum::<f64>().sqrt(),
+            None => {
+                self.scale
+                    * (0..3).map(|c| (y[c] - (pa[c] + u * (pb[c] - pa[c]))).powi(2)).sum::<f64>().sqrt()
+            }
             Some((theta, s)) => {
                 let (wa, wb) = if s.abs() < 1e-9 {
                     (1.0 - u, u)
@@ -392,7 +418,7 @@ impl<'a> Channel<'a> {
     fn box_bound(&self, a: usize, b: usize, lo: &[f64; 4], hi: &[f64; 4]) -> f64 {
         let r2: f64 = (0..self.dim).map(|c| (hi[c] - lo[c]).powi(2)).sum();
         if self.dim == 3 {
-            return r2.sqrt();
+            return self.scale * r2.sqrt();
         }
         let (pa, pb) = (self.at(a), self.at(b));
         if (0..4).map(|c| pa[c] * pb[c]).sum::<f64>() < 0.0 {
@@ -475,6 +501,146 @@ fn keep(values: &[f64], dim: usize, times: &[f64], scale: f64, bound: f64) -> Re
     Ok((solution.bounds.iter().map(|&f| f as u32).collect(), reached))
 }
 
+// ----- channels that share their key times (USD) -----
+
+/// Channels written at one set of times (a USD attribute holds every joint's value at each of its time
+/// samples): an edge is feasible when every channel's interpolation stays within its own budget. Each
+/// channel's `scale` is divided by its budget, so errors are in budgets and the bound is 1.
+struct Together<'a> {
+    channels: Vec<Channel<'a>>,
+    frames: usize,
+    /// Markers: per frame, the run of frames with one visible set it belongs to. A USD reader holds
+    /// `ids` and interpolates `points` only between samples of one length, so an edge whose interior
+    /// frames would be read with another visible set is refused (an edge of two neighbouring frames,
+    /// with nothing in between, is always kept).
+    runs: Option<Vec<u32>>,
+}
+
+impl Together<'_> {
+    #[inline]
+    fn crosses(&self, a: usize, b: usize) -> bool {
+        b > a + 1 && self.runs.as_ref().is_some_and(|r| r[a] != r[b])
+    }
+}
+
+impl Cost for Together<'_> {
+    fn len(&self) -> usize {
+        self.frames - 1
+    }
+
+    fn error(&self, _a: usize, _b: usize) -> f64 {
+        0.0
+    }
+
+    fn error_linf(&self, a: usize, b: usize) -> f64 {
+        if self.crosses(a, b) {
+            return f64::INFINITY;
+        }
+        self.channels.iter().map(|c| c.scan(a, b, f64::INFINITY)).fold(0.0, f64::max)
+    }
+
+    /// As [`Channel`]'s, every channel's box grown as the edge grows; a channel above the bound ends
+    /// the edge's work.
+    fn column_both(&self, b: usize, lo: usize, sum: &mut [f64], linf: &mut [f64]) {
+        let mut boxes = vec![([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]); self.channels.len()];
+        let grow = |c: &Channel, f: usize, (bl, bh): &mut ([f64; 4], [f64; 4])| {
+            for (k, v) in c.at(f).iter().enumerate() {
+                bl[k] = bl[k].min(*v);
+                bh[k] = bh[k].max(*v);
+            }
+        };
+        for (c, bx) in self.channels.iter().zip(boxes.iter_mut()) {
+            grow(c, b, bx);
+        }
+        for a in (lo..b).rev() {
+            for (c, bx) in self.channels.iter().zip(boxes.iter_mut()) {
+                grow(c, a, bx);
+            }
+            let j = a - lo;
+            sum[j] = 0.0;
+            if self.crosses(a, b) {
+                linf[j] = f64::INFINITY;
+                continue;
+            }
+            let mut worst = 0.0f64;
+            for (c, (bl, bh)) in self.channels.iter().zip(&boxes) {
+                let upper = c.box_bound(a, b, bl, bh);
+                worst = worst.max(if upper <= 1.0 { upper } else { c.scan(a, b, 1.0) });
+                if worst > 1.0 {
+                    break;
+                }
+            }
+            linf[j] = worst;
+        }
+    }
+
+    /// The largest of the channels' bounds; infinite across a change of the visible set (monotone: a
+    /// longer edge crosses it too).
+    fn lower_bound(&self, a: usize, b: usize) -> Option<(f64, f64)> {
+        if self.crosses(a, b) {
+            return Some((0.0, f64::INFINITY));
+        }
+        let g = self.channels.iter().filter_map(|c| c.lower_bound(a, b)).map(|(_, g)| g).fold(0.0, f64::max);
+        Some((0.0, g))
+    }
+
+    fn params(&self, _a: usize, _b: usize) -> Vec<f64> {
+        Vec::new()
+    }
+
+    fn name(&self) -> String {
+        "shared keys".into()
+    }
+}
+
+/// One curve of a [`Together`] problem: flat values, `dim`, metres per unit of error, budget (metres).
+struct Curve {
+    values: Vec<f64>,
+    dim: usize,
+    scale: f64,
+    budget: f64,
+}
+
+/// The fewest shared key times for `curves` (each within its budget), and the error each curve reaches
+/// (metres). `runs`: see [`Together::runs`].
+fn keep_together(curves: &[Curve], times: &[f64], runs: Option<Vec<u32>>) -> Result<(Vec<u32>, Vec<f64>)> {
+    let n = times.len();
+    if n <= 1 {
+        return Ok(((0..n as u32).collect(), vec![0.0; curves.len()]));
+    }
+    let channels: Vec<Channel> =
+        curves.par_iter().map(|c| Channel::new(&c.values, c.dim, times, c.scale / c.budget, 1.0)).collect();
+    let together = Together { channels, frames: n, runs };
+    let solution = max_error_linf(&together, 1.0, Constraints::new(1, Some(MAX_SPAN)))?;
+    let reached = together
+        .channels
+        .par_iter()
+        .zip(curves)
+        .map(|(c, curve)| {
+            let worst = solution.bounds.windows(2).map(|w| c.error_linf(w[0], w[1])).fold(0.0f64, f64::max);
+            worst * curve.budget
+        })
+        .collect();
+    Ok((solution.bounds.iter().map(|&f| f as u32).collect(), reached))
+}
+
+/// Per frame, the index of the run of frames over which the set of visible markers stays the same.
+fn visible_runs(m: &Markers, frames: usize) -> Vec<u32> {
+    let visible = |f: usize, k: usize| {
+        let i = m.index(f, k);
+        m.residual(i) >= 0.0 && m.position(i).iter().all(|c| c.is_finite())
+    };
+    let mut run = 0u32;
+    (0..frames)
+        .map(|f| {
+            if f > 0 && (0..m.count()).any(|k| visible(f, k) != visible(f - 1, k)) {
+                run += 1;
+            }
+            run
+        })
+        .collect()
+}
+
 // ----- sharing the bound over a skeleton -----
 
 /// Per joint: (rotation budget as a fraction of D', rotation lever arm, translation budget fraction).
@@ -534,13 +700,18 @@ fn shares(s: &Skeleton, translations: &[Vec<[f64; 3]>], rv: &[bool], tv: &[bool]
 /// Chooses the keys of every channel of `take` so that every joint's, end site's and marker's world
 /// position stays within `bound` metres of the dense export at every frame (see the module docs).
 pub fn key_frames(take: &Take, bound: f64) -> Result<KeyFrames> {
+    key_frames_for(take, bound, KeyTimes::PerChannel)
+}
+
+/// [`key_frames`] for a writer whose channels keep their own key times or share them ([`KeyTimes`]).
+pub fn key_frames_for(take: &Take, bound: f64, times: KeyTimes) -> Result<KeyFrames> {
     if !(bound.is_finite() && bound > 0.0) {
         return Err(Error::Invalid(format!(
             "a key error bound must be a positive number of metres, not {bound}"
         )));
     }
     let d = bound * (1.0 - MARGIN);
-    let mut best = solve_shared(take, bound, 1.0)?;
+    let mut best = solve_shared(take, bound, 1.0, times)?;
     best.world_error = world_error(take, &best);
     // Widening: the proven shares assume every error on a chain at its worst, at once and in one
     // direction. Larger shares are tried, in log steps between 1 and the factor the measured error
@@ -553,7 +724,7 @@ pub fn key_frames(take: &Take, bound: f64) -> Result<KeyFrames> {
         if !chained || next <= lo * 1.05 {
             break;
         }
-        let mut candidate = solve_shared(take, bound, next)?;
+        let mut candidate = solve_shared(take, bound, next, times)?;
         candidate.world_error = world_error(take, &candidate);
         if candidate.world_error <= d {
             if candidate.total_keys() < best.total_keys() {
@@ -572,12 +743,13 @@ pub fn key_frames(take: &Take, bound: f64) -> Result<KeyFrames> {
 const WIDENINGS: usize = 3;
 
 /// The keys for the shares of the module docs multiplied by `widen` (1: the proven shares).
-fn solve_shared(take: &Take, bound: f64, widen: f64) -> Result<KeyFrames> {
+fn solve_shared(take: &Take, bound: f64, widen: f64, mode: KeyTimes) -> Result<KeyFrames> {
     let frames = take.frames;
     let times = written_times(frames, take.frame_rate);
     let d = bound * (1.0 - MARGIN);
     let mut out = KeyFrames {
         frames,
+        times: mode,
         bound,
         widen,
         world_error: 0.0,
@@ -603,18 +775,41 @@ fn solve_shared(take: &Take, bound: f64, widen: f64) -> Result<KeyFrames> {
             .map(|j| (true, j))
             .chain((0..n).filter(|&j| tv[j]).map(|j| (false, j)))
             .collect();
-        let solved: Vec<Result<(Vec<u32>, f64)>> = jobs
-            .par_iter()
-            .map(|&(rot, j)| {
-                if rot {
-                    let flat: Vec<f64> = rotations[j].iter().flatten().copied().collect();
-                    keep(&flat, 4, &times, sh.lever[j], d * (sh.rotation[j] * widen).min(1.0))
-                } else {
-                    let flat: Vec<f64> = translations[j].iter().flatten().copied().collect();
-                    keep(&flat, 3, &times, 1.0, d * (sh.translation[j] * widen).min(1.0))
+        let curve = |&(rot, j): &(bool, usize)| {
+            if rot {
+                let values: Vec<f64> = rotations[j].iter().flatten().copied().collect();
+                Curve { values, dim: 4, scale: sh.lever[j], budget: d * (sh.rotation[j] * widen).min(1.0) }
+            } else {
+                let values: Vec<f64> = translations[j].iter().flatten().copied().collect();
+                Curve { values, dim: 3, scale: 1.0, budget: d * (sh.translation[j] * widen).min(1.0) }
+            }
+        };
+        let solved: Vec<Result<(Vec<u32>, f64)>> = match mode {
+            KeyTimes::PerChannel => jobs
+                .par_iter()
+                .map(|job| {
+                    let c = curve(job);
+                    keep(&c.values, c.dim, &times, c.scale, c.budget)
+                })
+                .collect(),
+            KeyTimes::Shared => {
+                // every rotation on one set of frames, every translation on another
+                let split = jobs.iter().filter(|job| job.0).count();
+                let solve = |part: &[(bool, usize)]| -> Result<Vec<(Vec<u32>, f64)>> {
+                    if part.is_empty() {
+                        return Ok(Vec::new());
+                    }
+                    let curves: Vec<Curve> = part.par_iter().map(curve).collect();
+                    let (kept, reached) = keep_together(&curves, &times, None)?;
+                    Ok(reached.into_iter().map(|r| (kept.clone(), r)).collect())
+                };
+                let (r, t) = rayon::join(|| solve(&jobs[..split]), || solve(&jobs[split..]));
+                match (r, t) {
+                    (Ok(r), Ok(t)) => r.into_iter().chain(t).map(Ok).collect(),
+                    (Err(e), _) | (_, Err(e)) => vec![Err(e)],
                 }
-            })
-            .collect();
+            }
+        };
         out.rotations = vec![ends(); n];
         out.translations = vec![every(); n];
         for (j, t) in out.translations.iter_mut().enumerate() {
@@ -641,6 +836,14 @@ fn solve_shared(take: &Take, bound: f64, widen: f64) -> Result<KeyFrames> {
                 out.translations[j] = kept;
             }
         }
+        if mode == KeyTimes::Shared {
+            // the channels that do not vary are written at the shared frames too (constant there)
+            for lists in [&mut out.rotations, &mut out.translations] {
+                if let Some(shared) = lists.iter().max_by_key(|l| l.len()).cloned() {
+                    lists.iter_mut().for_each(|l| *l = shared.clone());
+                }
+            }
+        }
         // The proven bound: the reached errors summed along every chain (rotations of strict ancestors,
         // translations of the point's joint and its ancestors).
         let (mut sr, mut st) = (vec![0.0f64; n], vec![0.0f64; n]);
@@ -656,7 +859,36 @@ fn solve_shared(take: &Take, bound: f64, widen: f64) -> Result<KeyFrames> {
         }
     }
 
-    if let Some(m) = take.markers.as_ref().filter(|m| m.count() > 0) {
+    if let Some(m) = take.markers.as_ref().filter(|m| m.count() > 0)
+        && mode == KeyTimes::Shared
+    {
+        let held: Vec<Option<Vec<[f64; 3]>>> =
+            (0..m.count()).into_par_iter().map(|k| held_positions(m, k, frames)).collect();
+        let animated: Vec<usize> =
+            (0..m.count()).filter(|&k| held[k].as_ref().is_some_and(|p| varies(p))).collect();
+        let curves: Vec<Curve> = animated
+            .iter()
+            .map(|&k| Curve {
+                values: held[k].iter().flatten().flatten().copied().collect(),
+                dim: 3,
+                scale: 1.0,
+                budget: d,
+            })
+            .collect();
+        let (kept, reached) = keep_together(&curves, &times, Some(visible_runs(m, frames)))?;
+        for (&k, r) in animated.iter().zip(reached) {
+            out.channels.push(ChannelKeys {
+                kind: "marker",
+                index: k,
+                budget: d,
+                lever: 1.0,
+                reached: r,
+                keys: kept.len(),
+            });
+            out.chain_bound = out.chain_bound.max(r);
+        }
+        out.markers = vec![kept; m.count()];
+    } else if let Some(m) = take.markers.as_ref().filter(|m| m.count() > 0) {
         let solved: Vec<Result<(Vec<u32>, f64, bool)>> = (0..m.count())
             .into_par_iter()
             .map(|k| match held_positions(m, k, frames) {
@@ -862,6 +1094,54 @@ mod tests {
                         .map(|w| c.error_linf(w[0] as usize, w[1] as usize))
                         .fold(0.0, f64::max);
                     assert_eq!(worst, reached);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn shared_keys_are_the_brute_force_fewest_over_every_channel() {
+        let mut seed = 0x1234_5678_9ABC_DEF1u64;
+        for trial in 0..8 {
+            let n = 25 + 9 * trial;
+            let times = written_times(n, 60.0);
+            let jitter = [0.0, 0.003, 0.02][trial % 3];
+            let rot = rotation_curve(n, &mut seed, jitter);
+            let pos: Vec<f64> = (0..n)
+                .flat_map(|f| {
+                    let t = f as f64 / 60.0;
+                    [t.cos(), 0.3 * t * t, 0.2 * (5.0 * t).sin()].map(|v| v + jitter * noise(&mut seed))
+                })
+                .collect();
+            let curves = vec![
+                Curve { values: rot.clone(), dim: 4, scale: 0.6, budget: 4e-3 },
+                Curve { values: pos.clone(), dim: 3, scale: 1.0, budget: 2e-3 },
+            ];
+            // a visible set that changes twice (only the markers' problem has runs; here both curves)
+            let runs: Vec<u32> = (0..n).map(|f| u32::from(f >= n / 3) + u32::from(f >= n / 2 + 3)).collect();
+            for runs in [None, Some(runs)] {
+                let (kept, reached) = keep_together(&curves, &times, runs.clone()).unwrap();
+                let channels: Vec<Channel> = curves
+                    .iter()
+                    .map(|c| Channel::new(&c.values, c.dim, &times, c.scale, c.budget))
+                    .collect();
+                let ok = |a: usize, b: usize| {
+                    let crosses = b > a + 1 && runs.as_ref().is_some_and(|r| r[a] != r[b]);
+                    !crosses && channels.iter().zip(&curves).all(|(c, k)| c.error_linf(a, b) <= k.budget)
+                };
+                let mut best = vec![usize::MAX; n];
+                best[0] = 1;
+                for b in 1..n {
+                    for a in 0..b {
+                        if best[a] != usize::MAX && ok(a, b) {
+                            best[b] = best[b].min(best[a] + 1);
+                        }
+                    }
+                }
+                assert_eq!(kept.len(), best[n - 1], "trial {trial}, runs {}", runs.is_some());
+                assert!(kept.windows(2).all(|w| ok(w[0] as usize, w[1] as usize)));
+                for (r, c) in reached.iter().zip(&curves) {
+                    assert!(*r <= c.budget * (1.0 + 1e-12), "reached {r} over the budget {}", c.budget);
                 }
             }
         }

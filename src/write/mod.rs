@@ -62,7 +62,8 @@ pub struct WriteOptions {
     pub annotation: Option<crate::annotation::Annotation>,
     /// Which clips an annotated glTF gets besides the whole take (see [`gltf::ClipMode`]).
     pub clips: gltf::ClipMode,
-    /// Sparse keys (glTF only; see [`gltf::GltfOptions::keys`]); `None`: a key at every frame.
+    /// Sparse keys (glTF: per channel, [`gltf::GltfOptions::keys`]; USD: shared times,
+    /// [`usd::UsdOptions::keys`]); `None`: a key at every frame. [`sparse_keys`] chooses them for a format.
     pub keys: Option<crate::segment::keys::KeyFrames>,
 }
 
@@ -98,6 +99,48 @@ impl OutputFormat {
     }
 }
 
+impl OutputFormat {
+    /// How this format holds sparse keys ([`crate::segment::keys::KeyTimes`]): glTF per channel, USD
+    /// shared by every joint's (or marker's) values at a time sample; `None` for the formats that keep a
+    /// key at every frame (BVH, C3D, TRC: a fixed rate).
+    pub fn key_times(self) -> Option<crate::segment::keys::KeyTimes> {
+        use crate::segment::keys::KeyTimes;
+        match self {
+            OutputFormat::Glb | OutputFormat::Gltf => Some(KeyTimes::PerChannel),
+            OutputFormat::Usda => Some(KeyTimes::Shared),
+            OutputFormat::Bvh | OutputFormat::C3d | OutputFormat::Trc => None,
+        }
+    }
+
+    /// The extension, without its dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            OutputFormat::Glb => "glb",
+            OutputFormat::Gltf => "gltf",
+            OutputFormat::Usda => "usda",
+            OutputFormat::Bvh => "bvh",
+            OutputFormat::C3d => "c3d",
+            OutputFormat::Trc => "trc",
+        }
+    }
+}
+
+/// The sparse keys `--key-error bound` asks of a take written as `format` (see
+/// [`OutputFormat::key_times`]); refused for a format that keeps a key at every frame.
+pub fn sparse_keys(
+    take: &crate::Take,
+    format: OutputFormat,
+    bound: f64,
+) -> Result<crate::segment::keys::KeyFrames> {
+    match format.key_times() {
+        Some(times) => crate::segment::keys::key_frames_for(take, bound, times),
+        None => Err(Error::Invalid(format!(
+            "sparse keys are written to .glb, .gltf and .usda; .{} keeps a key at every frame",
+            format.extension()
+        ))),
+    }
+}
+
 /// Refuses to write over an input: the output must not be the input file itself (through any path).
 pub fn check_not_input(input: &Path, output: &Path) -> Result<()> {
     let same = match (std::fs::canonicalize(input), std::fs::canonicalize(output)) {
@@ -113,10 +156,14 @@ pub fn check_not_input(input: &Path, output: &Path) -> Result<()> {
 /// Writes `take` to `path` in the format its extension names.
 pub fn write_any(take: &crate::Take, path: &Path, options: &WriteOptions) -> Result<()> {
     let format = OutputFormat::from_path(path)?;
-    if options.keys.is_some() && !matches!(format, OutputFormat::Glb | OutputFormat::Gltf) {
+    if let Some(keys) = &options.keys
+        && format.key_times() != Some(keys.times)
+    {
         return Err(Error::Invalid(format!(
-            "{}: sparse keys are written to .glb and .gltf only (BVH, C3D and TRC keep every frame)",
-            path.display()
+            "{}: sparse keys are written to .glb, .gltf (per channel) and .usda (shared times) only, \
+             here {:?} keys (BVH, C3D and TRC keep every frame)",
+            path.display(),
+            keys.times
         )));
     }
     match format {
@@ -129,7 +176,7 @@ pub fn write_any(take: &crate::Take, path: &Path, options: &WriteOptions) -> Res
             gltf::write_annotated(take, options.annotation.as_ref(), path, &gltf_options)
         }
         OutputFormat::Usda => {
-            let mut usd_options = usd::UsdOptions::default();
+            let mut usd_options = usd::UsdOptions { keys: options.keys.clone(), ..Default::default() };
             if let Some(annotation) = &options.annotation {
                 usd_options.extras = usd_annotation::annotation_extras(take, annotation)?;
             }

@@ -24,6 +24,13 @@
 //!   (and `mocapseg:markerDescriptions[id]` its description when the take has any). A time with no valid
 //!   marker has an empty extent (min > max, as `GfRange3f` writes an empty box).
 //!
+//! - sparse keys ([`UsdOptions::keys`], `convert --key-error D`): the same attributes, time-sampled only at
+//!   the frames [`crate::segment::keys`] chose with [`KeyTimes::Shared`] (one set for `rotations`, one for
+//!   `translations`, one for `points`, `ids` and `extent`), each value the dense export's at that frame. A
+//!   USD reader's linear interpolation (slerp for quaternions, lerp for vectors, `points` between samples
+//!   of one length, `ids` held) then rebuilds every frame within D; an extent lerped between two samples
+//!   still bounds the lerped points.
+//!
 //! A take with no frames, or markers with no marker at all, get default (untimed) values instead of time
 //! samples. Note that UsdGeomBBoxCache bounds a `SkelRoot` by its skeleton, so when a take has both a
 //! skeleton and markers, the root's bound does not include the markers. Non-finite skeleton values are refused ([`Error::Invalid`]); a marker whose position is not
@@ -42,6 +49,7 @@ use std::path::Path;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use crate::segment::keys::{KeyFrames, KeyTimes};
 use crate::take::{Format, Markers, Skeleton, UpAxis};
 use crate::{Error, Result, Take};
 
@@ -56,11 +64,20 @@ pub struct UsdOptions {
     pub marker_width: f32,
     /// What later stages add (attributes, API schemas, layer data).
     pub extras: UsdExtras,
+    /// Sparse keys ([`KeyTimes::Shared`]: one set of frames for every joint's rotation, one for the
+    /// translations, one for the markers): time samples only at those frames. `None`: one per frame.
+    pub keys: Option<KeyFrames>,
 }
 
 impl Default for UsdOptions {
     fn default() -> Self {
-        UsdOptions { root_name: None, end_sites: true, marker_width: 0.014, extras: UsdExtras::default() }
+        UsdOptions {
+            root_name: None,
+            end_sites: true,
+            marker_width: 0.014,
+            extras: UsdExtras::default(),
+            keys: None,
+        }
     }
 }
 
@@ -159,6 +176,44 @@ pub fn write(take: &Take, path: &Path, options: &UsdOptions) -> Result<()> {
     super::atomic_write(path, text.as_bytes())
 }
 
+/// The frames of one kind of time samples (rotations, translations or markers).
+type Frames = Vec<u32>;
+
+/// The frames of the rotation, translation and marker time samples that `keys` ask for: each kind's
+/// frames shared by all its joints or markers, increasing, from the first frame to the last.
+fn shared_frames(take: &Take, keys: &KeyFrames) -> std::result::Result<(Frames, Frames, Frames), String> {
+    if keys.times != KeyTimes::Shared || keys.frames != take.frames {
+        return Err(format!(
+            "sparse keys for USD must share their times over the take's {} frames ({:?} over {} frames given)",
+            take.frames, keys.times, keys.frames
+        ));
+    }
+    let one = |lists: &[Vec<u32>], count: usize, what: &str| -> std::result::Result<Frames, String> {
+        if lists.len() != count || lists.windows(2).any(|w| w[0] != w[1]) {
+            return Err(format!(
+                "sparse keys: {} {what} lists for {count}, not one shared list",
+                lists.len()
+            ));
+        }
+        let list = lists.first().cloned().unwrap_or_else(|| (0..take.frames as u32).collect());
+        let spans =
+            take.frames == 0 || (list.first() == Some(&0) && list.last() == Some(&(take.frames as u32 - 1)));
+        if !spans || list.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(format!(
+                "sparse keys: the {what} frames do not run from the first frame to the last"
+            ));
+        }
+        Ok(list)
+    };
+    let joints = take.skeleton.as_ref().map_or(0, |s| s.joints.len());
+    let markers = take.markers.as_ref().map_or(0, |m| m.count());
+    Ok((
+        one(&keys.rotations, joints, "rotation")?,
+        one(&keys.translations, joints, "translation")?,
+        one(&keys.markers, markers, "marker")?,
+    ))
+}
+
 /// The `.usda` text of `take`.
 pub fn to_string(take: &Take, options: &UsdOptions) -> Result<String> {
     let file = &take.source.file_name;
@@ -176,6 +231,11 @@ pub fn to_string(take: &Take, options: &UsdOptions) -> Result<String> {
     if let Some(m) = &take.markers {
         check_markers(take, m).map_err(invalid)?;
     }
+    let every: Vec<u32> = (0..take.frames as u32).collect();
+    let (rotation_frames, translation_frames, marker_frames) = match &options.keys {
+        None => (every.clone(), every.clone(), every),
+        Some(k) => shared_frames(take, k).map_err(invalid)?,
+    };
     let root = usd_identifier(match &options.root_name {
         Some(name) => name.as_str(),
         None => match Path::new(file).file_stem().and_then(|s| s.to_str()) {
@@ -190,10 +250,12 @@ pub fn to_string(take: &Take, options: &UsdOptions) -> Result<String> {
     w.open_prim(0, kind, &w.root.clone(), &[], &options.extras.root, Some("component")).map_err(invalid)?;
     w.extras_properties(1, &options.extras.root).map_err(invalid)?;
     if let (Some(layout), Some(s)) = (&skeleton, &take.skeleton) {
-        w.skeleton(take.frames, s, layout, &options.extras.skeleton).map_err(invalid)?;
+        let frames = (rotation_frames.as_slice(), translation_frames.as_slice());
+        w.skeleton(take.frames, frames, s, layout, &options.extras.skeleton).map_err(invalid)?;
     }
     if let Some(m) = &take.markers {
-        w.markers(take.frames, m, options.marker_width, &options.extras.markers).map_err(invalid)?;
+        w.markers(take.frames, &marker_frames, m, options.marker_width, &options.extras.markers)
+            .map_err(invalid)?;
     }
     w.out.push_str("}\n");
     Ok(w.out)
@@ -639,7 +701,15 @@ impl Usda {
         self.out.push(']');
     }
 
-    fn skeleton(&mut self, frames: usize, s: &Skeleton, layout: &SkelLayout, extras: &PrimExtras) -> Res {
+    /// `keyed`: the frames of the rotation and of the translation time samples.
+    fn skeleton(
+        &mut self,
+        frames: usize,
+        keyed: (&[u32], &[u32]),
+        s: &Skeleton,
+        layout: &SkelLayout,
+        extras: &PrimExtras,
+    ) -> Res {
         let n = layout.len();
         self.out.push('\n');
         self.open_prim(1, "Skeleton", "Skeleton", &["SkelBindingAPI"], extras, None)?;
@@ -685,7 +755,7 @@ impl Usda {
             self.out.push('\n');
         } else {
             self.out.push_str("        float3[] translations.timeSamples = {\n");
-            for f in 0..frames {
+            for f in keyed.1.iter().map(|&f| f as usize) {
                 let row = s.translations.get(f * tj..(f + 1) * tj).unwrap_or(&[]);
                 let _ = write!(self.out, "            {f}: ");
                 self.vec3_row(row.iter().chain(site_offsets));
@@ -695,7 +765,7 @@ impl Usda {
             // Keep each joint's quaternion in the hemisphere of its previous sample, so tools that
             // interpolate component-wise take the short way.
             let mut previous: Vec<[f64; 4]> = vec![[1.0, 0.0, 0.0, 0.0]; tj];
-            for f in 0..frames {
+            for f in keyed.0.iter().map(|&f| f as usize) {
                 let row = s.rotations.get(f * tj..(f + 1) * tj).unwrap_or(&[]);
                 let _ = write!(self.out, "            {f}: ");
                 self.quat_row(n, |j| match (row.get(j), previous.get_mut(j)) {
@@ -768,7 +838,8 @@ impl Usda {
         self.out.push(']');
     }
 
-    fn markers(&mut self, frames: usize, m: &Markers, width: f32, extras: &PrimExtras) -> Res {
+    /// `keyed`: the frames of the time samples.
+    fn markers(&mut self, frames: usize, keyed: &[u32], m: &Markers, width: f32, extras: &PrimExtras) -> Res {
         let count = m.count();
         self.out.push('\n');
         self.open_prim(1, "Points", "Markers", &[], extras, None)?;
@@ -786,7 +857,7 @@ impl Usda {
             self.out.push('\n');
         } else {
             self.out.push_str("        point3f[] points.timeSamples = {\n");
-            for f in 0..frames {
+            for f in keyed.iter().map(|&f| f as usize) {
                 let _ = write!(self.out, "            {f}: [");
                 let mut first = true;
                 for p in (0..count).filter_map(|k| valid(f, k)) {
@@ -797,7 +868,7 @@ impl Usda {
                 self.out.push_str("],\n");
             }
             self.out.push_str("        }\n        int64[] ids.timeSamples = {\n");
-            for f in 0..frames {
+            for f in keyed.iter().map(|&f| f as usize) {
                 let _ = write!(self.out, "            {f}: [");
                 let mut first = true;
                 for k in (0..count).filter(|&k| valid(f, k).is_some()) {
@@ -808,7 +879,7 @@ impl Usda {
                 self.out.push_str("],\n");
             }
             self.out.push_str("        }\n        float3[] extent.timeSamples = {\n");
-            for f in 0..frames {
+            for f in keyed.iter().map(|&f| f as usize) {
                 let mut bounds: Option<([f32; 3], [f32; 3])> = None;
                 for p in (0..count).filter_map(|k| valid(f, k)) {
                     let (lo, hi) = bounds.get_or_insert((p, p));
@@ -1102,6 +1173,35 @@ mod tests {
             parameters: vec![],
             warnings: vec![],
         }
+    }
+
+    #[test]
+    fn sparse_keys_write_only_their_frames_and_must_be_shared() {
+        let mut t =
+            take(vec![joint("Hips", None, [0.0, 1.0, 0.0]), joint("Leg", Some(0), [0.0, -0.5, 0.0])], 30);
+        let s = t.skeleton.as_mut().unwrap();
+        for f in 0..30 {
+            let i = s.index(f, 1);
+            // a hinge swinging at a constant rate, turning back at frame 15: keys at 0, 15 and 29
+            s.rotations[i] = UnitQuaternion::from_euler_angles(0.01 * (f as f64 - 15.0).abs(), 0.0, 0.0);
+        }
+        let keys = crate::segment::keys::key_frames_for(&t, 0.001, KeyTimes::Shared).unwrap();
+        let rotation = &keys.rotations[0];
+        assert_eq!(rotation, &[0, 15, 29]);
+        let text = to_string(&t, &UsdOptions { keys: Some(keys.clone()), ..Default::default() }).unwrap();
+        let block =
+            text.split("quatf[] rotations.timeSamples = {").nth(1).unwrap().split('}').next().unwrap();
+        let written: Vec<u32> =
+            block.lines().filter_map(|l| l.trim().split(':').next()?.parse().ok()).collect();
+        assert_eq!(&written, rotation);
+        // the translations do not vary: the first and last frame only
+        let block =
+            text.split("float3[] translations.timeSamples = {").nth(1).unwrap().split('}').next().unwrap();
+        assert_eq!(block.lines().filter(|l| l.contains(": [")).count(), 2, "{block}");
+        // per-channel keys are refused, never written as if shared
+        let per_channel = crate::segment::keys::key_frames_for(&t, 0.001, KeyTimes::PerChannel).unwrap();
+        let e = to_string(&t, &UsdOptions { keys: Some(per_channel), ..Default::default() }).unwrap_err();
+        assert!(e.to_string().contains("share their times"), "{e}");
     }
 
     #[test]
