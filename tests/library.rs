@@ -1,7 +1,7 @@
 //! `mocapseg library`: the real binary on real takes of `../shared/data`. The skeleton maps of every
 //! convention there, `--base` against a build of the whole, `merge` of shards against one run, names that
-//! survive a rebuild, a failed take that joins the rest, `query` by example, and exports whose clips carry
-//! their motions' names.
+//! survive a rebuild, a failed take that joins the rest, `query` by example, exports whose clips carry
+//! their motions' names, and exports with sparse keys (`--key-error`).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -448,4 +448,70 @@ fn c3d_marker_groups_are_named_after_what_they_hold() {
     let names: Vec<&str> =
         v["bodies"].as_array().unwrap().iter().map(|b| b["name"].as_str().unwrap()).collect();
     assert!(names.iter().any(|n| n.starts_with('M') && n.contains('+')), "{names:?}");
+}
+
+/// The keys of a GLB's first animation (its samplers' input counts).
+fn glb_keys(path: &Path) -> u64 {
+    let bytes = std::fs::read(path).unwrap();
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let doc: serde_json::Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    let anim = &doc["animations"][0];
+    anim["samplers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| doc["accessors"][s["input"].as_u64().unwrap() as usize]["count"].as_u64().unwrap())
+        .sum()
+}
+
+/// The time samples of the `.usda` attribute `name` (its `NAME.timeSamples = {` block's lines).
+fn usda_samples(path: &Path, name: &str) -> usize {
+    let text = std::fs::read_to_string(path).unwrap();
+    let block = text.split(&format!("{name}.timeSamples = {{")).nth(1).unwrap_or_else(|| panic!("{name}"));
+    block
+        .split('}')
+        .next()
+        .unwrap()
+        .lines()
+        .filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit()))
+        .count()
+}
+
+#[test]
+fn exports_take_sparse_keys_with_key_error() {
+    let files =
+        vec![cli_support::sample("xia_angry_13_000.bvh"), cli_support::sample("c3dorg-s03_gait-pig.c3d")];
+    for (to, extra) in [("glb", "0.005"), ("usda", "0.005")] {
+        let dense_dir = tmp(&format!("keys-dense-{to}"));
+        let (o, lib) = build(&files, &dense_dir, &["--to", to]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let sparse_dir = tmp(&format!("keys-sparse-{to}"));
+        let (o, sparse_lib) = build(&files, &sparse_dir, &["--to", to, "--key-error", extra]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        for f in &files {
+            let dense = dense_dir.join(take(&lib, f)["output"].as_str().unwrap());
+            let sparse = sparse_dir.join(take(&sparse_lib, f)["output"].as_str().unwrap());
+            if to == "glb" {
+                let (d, s) = (glb_keys(&dense), glb_keys(&sparse));
+                assert!(s < d, "{}: {s} keys against {d}", f.display());
+            } else {
+                let attr = if f.extension().unwrap() == "bvh" { "rotations" } else { "points" };
+                let (d, s) = (usda_samples(&dense, attr), usda_samples(&sparse, attr));
+                assert!(s < d, "{}: {s} {attr} samples against {d}", f.display());
+            }
+        }
+    }
+    // without --to there is nothing to key: a usage error, before any work
+    let out = tmp("keys-no-to");
+    let o = bin()
+        .args(["library", "build"])
+        .args(&files)
+        .arg("-o")
+        .arg(&out)
+        .args(["--key-error", "0.001"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--key-error") && stderr(&o).contains("--to"), "{}", stderr(&o));
+    assert!(!out.join("library.json").exists());
 }

@@ -298,6 +298,27 @@ def test_convert_writes_an_annotated_glb(tmp_path):
     assert mocapseg.read(bvh).frames == take.frames
 
 
+def test_convert_key_error_writes_the_clis_sparse_keys(tmp_path):
+    """convert(..., key_error=D) is `convert --key-error D`: the same bytes as the command line's for .glb
+    and .usda, smaller than the key-per-frame export, and the same usage error for a format that keys
+    every frame (nothing written)."""
+    for ext in ("glb", "usda"):
+        out = tmp_path / f"sparse.{ext}"
+        mocapseg.convert(BVH, out, key_error=0.005)
+        cli_out = tmp_path / f"cli.{ext}"
+        assert cli("convert", BVH, "-o", str(cli_out), "--key-error", "0.005")[0] == 0
+        assert out.read_bytes() == cli_out.read_bytes(), ext
+        dense = tmp_path / f"dense.{ext}"
+        mocapseg.convert(BVH, dense)
+        assert len(out.read_bytes()) < len(dense.read_bytes()), ext
+    bvh = tmp_path / "out.bvh"
+    code, want = cli_error("convert", BVH, "-o", str(bvh), "--key-error", "0.001")
+    assert code == 2 and "--key-error" in want
+    with pytest.raises(mocapseg.UsageError) as e:
+        mocapseg.convert(BVH, bvh, key_error=0.001)
+    assert str(e.value) == want and not bvh.exists()
+
+
 # ---------------------------------------------------------------------------------------------------------
 # Errors: the CLI's messages, as exceptions.
 

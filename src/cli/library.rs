@@ -4,7 +4,8 @@
 //!   the sorted list), summarised (`DIR/summaries.jsonl`, one take a line), and the vocabulary built
 //!   from the summaries (`DIR/library.json`, `DIR/index.html`). `--base DIR` assigns the new takes to an
 //!   existing library's motions without analysing its takes again; `--names FILE` names motions by
-//!   exemplar clips; `--to FMT` also exports each take as `convert --episodes` would, its activity clips
+//!   exemplar clips; `--to FMT` also exports each take as `convert --episodes` would (`--key-error D`:
+//!   with sparse keys, as `convert --key-error`), its activity clips
 //!   named after their motions; `--report` writes each take's report page.
 //! - `merge DIR... -o DIR`: the vocabulary from shards' summaries alone.
 //! - `query DIR --like FILE[:START-END]`: the library's clips closest to a clip of a file.
@@ -38,6 +39,9 @@ pub fn build(args: &LibraryBuildArgs) -> anyhow::Result<ExitCode> {
     let options = analysis_args.options(true)?.expect("required");
     if args.analysis.rate.is_some() {
         return Err(usage("--rate applies to CSV/NPY signals; a library holds captures"));
+    }
+    if let (Some(d), None) = (args.key_error, &args.to) {
+        return Err(usage(format!("--key-error {d} applies to --to (the exported takes)")));
     }
     if args.shard_count.is_some() && args.shard != Some(Shard::Auto) {
         return Err(usage("--shard-count applies to --shard auto"));
@@ -203,7 +207,12 @@ fn export(
             std::fs::create_dir_all(d)?;
         }
         mocapseg::write::check_not_input(f, &path)?;
-        let w = mocapseg::write::WriteOptions { annotation: Some(annotation.clone()), ..Default::default() };
+        let mut w =
+            mocapseg::write::WriteOptions { annotation: Some(annotation.clone()), ..Default::default() };
+        if let Some(d) = args.key_error {
+            let format = mocapseg::write::OutputFormat::from_path(&path)?;
+            w.keys = Some(mocapseg::write::sparse_keys(&take, format, d)?);
+        }
         mocapseg::write::write_any(&take, &path, &w)?;
         out = Some(rel);
     }

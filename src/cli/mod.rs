@@ -113,6 +113,9 @@ pub struct LibraryBuildArgs {
     /// motions.
     #[arg(long, value_parser = ["glb", "gltf", "usda"])]
     pub to: Option<String>,
+    /// With --to: sparse keys within D metres of every world position, as `convert --key-error`.
+    #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
+    pub key_error: Option<f64>,
     /// Also write each take's report page into DIR/reports/ (the index links each clip to it).
     #[arg(long)]
     pub report: bool,
