@@ -7,7 +7,9 @@
 # import every file through the installed add-on's operator, as a user would. It checks the scene rate
 # (the BVHs are 120.0048 Hz: fps 120), bone count, actions, timeline markers
 # (activities, events, episodes as an option), pose markers (segment boundaries and floor contacts on each
-# body's action), activity and episode strips and world positions against the EXPECT files.
+# body's action), activity and episode strips and world positions against the EXPECT files. Then the
+# same samples' `--key-error 0.001` GLBs through the extension (scripts/check_blender_keys.py): keyframes per
+# F-curve equal to the glTF channel's keys, bone heads and markers within 1 mm of the dense import.
 # Prints test_blender.py's report and a last line with the check's total time; exits non-zero on failure.
 #   usage: scripts/check_blender.sh [OUT_DIR]   (default: a temporary directory, removed afterwards)
 set -euo pipefail
@@ -25,7 +27,7 @@ else
   out=$(mktemp -d "${TMPDIR:-/tmp}/mocapseg-blender-check.XXXXXX")
   trap 'rm -rf "$out"' EXIT
 fi
-cargo build --release --quiet --example blender_expect
+cargo build --release --quiet --example blender_expect --bin mocapseg
 zip=$(bash scripts/build_blender_extension.sh "$out/extension")
 pairs=()
 for input in samples/xia_angry_13_000.bvh samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh \
@@ -42,6 +44,23 @@ for input in samples/xia_angry_13_000.bvh samples/pymo_AV_8Walk_Meredith_HVHA_Re
 done
 status=0
 "$py" scripts/test_blender.py --quiet --extension "$zip" "${pairs[@]}" || status=$?
+# Sparse keys (`--key-error 0.001`) through the same extension: scripts/check_blender_keys.py holds every
+# F-curve's keyframe count to its glTF channel's and every bone head and marker to 1 mm of the dense import
+# at every frame; the same check at a tenth of the bound must fail, so a silent check cannot pass.
+keys=()
+for input in samples/xia_angry_13_000.bvh samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh \
+  samples/c3dorg-s03_gait-pig.c3d; do
+  stem=$(basename "${input%.*}")
+  target/release/mocapseg convert "$input" -o "$out/$stem.dense.glb" 2>/dev/null
+  target/release/mocapseg convert "$input" -o "$out/$stem.keys.glb" --key-error 0.001 2>/dev/null
+  keys+=("$out/$stem.dense.glb" "$out/$stem.keys.glb")
+done
+"$py" scripts/check_blender_keys.py --extension "$zip" --bound 0.001 "${keys[@]}" > "$out/keys.log" 2>&1 || status=1
+grep -E '^(FAIL|check_blender_keys|[^ ]+\.keys\.glb:)' "$out/keys.log" || true
+if "$py" scripts/check_blender_keys.py --extension "$zip" --bound 0.0001 "${keys[@]}" > /dev/null 2>&1; then
+  echo "check_blender: check_blender_keys.py passed a bound of 0.1 mm the keys were not chosen for" >&2
+  status=1
+fi
 printf 'check_blender: %s in %d s (build, extension zip installed, %d takes as GLB and USD imported through its operator and checked)\n' \
   "$([ "$status" = 0 ] && echo OK || echo FAILED)" "$((SECONDS - start))" "$((${#pairs[@]} / 4))"
 exit "$status"
