@@ -155,6 +155,27 @@ try {
     for (const b of errk.bad.slice(0, 5)) fail(name, `error–K: ${b}`);
     if (errk.bad.length > 5) fail(name, `error–K: ${errk.bad.length - 5} more`);
 
+    // sparse keys (report --key-error D): the error plot ticks each body's key frames and its note gives
+    // the keys; a body without keys gets neither. A page named *keys* must have bodies with keys.
+    const keys = await page.evaluate(() => {
+      const m = window.mocapseg, a = m.annotation, out = { bodies: 0, bad: [] };
+      a.bodies.forEach((b, bi) => {
+        m.select(bi);
+        const c = document.querySelector("#errtime canvas"), note = document.getElementById("keys").textContent;
+        if (!b.keys) {
+          if (c.dataset.keys !== undefined || note) out.bad.push(`${b.name}: key ticks without keys`);
+          return;
+        }
+        out.bodies++;
+        if (+c.dataset.keys !== b.keys.frames.length) out.bad.push(`${b.name}: ${c.dataset.keys} ticks for ${b.keys.frames.length} key frames`);
+        if (!note.includes(`${b.keys.keys} keys at ${b.keys.frames.length} of`)) out.bad.push(`${b.name}: the note "${note}" does not give the keys`);
+      });
+      m.select(0);
+      return out;
+    });
+    for (const b of keys.bad.slice(0, 5)) fail(name, `keys: ${b}`);
+    if (/keys/.test(name) && keys.bodies === 0) fail(name, "keys: a --key-error page with no body's keys");
+
     // box counts against the annotation
     const counts = await page.evaluate(() => {
       const a = window.mocapseg.annotation;

@@ -6,7 +6,8 @@
 #     Chromium (headless, software WebGL) opens each page (scripts/check_report.mjs): no console error,
 #     no network request, WebGL canvas not blank, box counts, seek, click, the subject framed and
 #     followed, warnings folded, the gaps panel never empty, the error–K curve never above the chosen
-#     K's error where it claims to be exact; screenshots in out/report-test;
+#     K's error where it claims to be exact, and with --key-error the key ticks of every body on the
+#     error plot; screenshots in out/report-test;
 #   - each --svg timeline rendered by rsvg-convert (librsvg) and the PNG checked (scripts/check_svg.mjs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -35,6 +36,10 @@ for src in samples/pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh samples/c3dorg-s03_gait-
   pages+=("$out/$name.html")
   svgs+=("$out/$name.html" "$out/$name.svg" "$out/$name.svg.png")
 done
+# sparse keys drawn on the error plot (report --key-error): the gait's markers
+"$bin" report samples/c3dorg-s03_gait-pig.c3d -o "$out/gait-keys.html" --key-error 0.002 2> "$out/gait-keys.log" \
+  || { cat "$out/gait-keys.log"; exit 1; }
+pages+=("$out/gait-keys.html")
 # the activity row, with activities put into a page's annotation (no analysis fills them yet)
 node scripts/report_with_activities.mjs "$out/pymo_AV_8Walk_Meredith_HVHA_Rep1.html" "$out/with-activities.html"
 pages+=("$out/with-activities.html")

@@ -650,6 +650,67 @@ pub fn error_curves(
         .collect()
 }
 
+/// Adds to every body of `annotation` the sparse keys that `keys` (from [`segment::keys`]) keep on the
+/// channels that move it ([`crate::annotation::BodyKeys`]): a skeleton joint's body its rotation's, its
+/// translation body (`NAME translation`) its translation's, a marker body its markers' (a marker body's
+/// translation body those of the body it is named after). A body whose channels are not found (a signal's)
+/// is left without.
+pub fn annotate_keys(take: &Take, annotation: &mut Annotation, keys: &segment::keys::KeyFrames) {
+    use crate::annotation::BodyKeys;
+    let reached = |kind: &str, index: usize| {
+        keys.channels.iter().find(|c| c.kind == kind && c.index == index).map_or(0.0, |c| c.reached)
+    };
+    let joint =
+        |name: &str| take.skeleton.as_ref().and_then(|s| s.joints.iter().position(|j| j.name == name));
+    let labels: Vec<&str> =
+        take.markers.as_ref().map(|m| m.labels.iter().map(String::as_str).collect()).unwrap_or_default();
+    let markers_of = |b: &BodyAnnotation| -> Vec<usize> {
+        b.markers.iter().filter_map(|n| labels.iter().position(|l| l == n)).collect()
+    };
+    let by_name: std::collections::HashMap<String, Vec<usize>> =
+        annotation.bodies.iter().map(|b| (b.name.clone(), markers_of(b))).collect();
+    for body in &mut annotation.bodies {
+        let base = body.name.strip_suffix(" translation");
+        // (kind, index, frames) of each channel that moves the body
+        let mut channels: Vec<(&str, usize, &[u32])> = Vec::new();
+        match (body.frame.as_deref(), base) {
+            (Some("world"), Some(base)) if joint(base).is_some() => {
+                let j = joint(base).unwrap();
+                channels.push(("translation", j, &keys.translations[j]));
+            }
+            (Some("skeleton"), _) if joint(&body.name).is_some() => {
+                let j = joint(&body.name).unwrap();
+                channels.push(("rotation", j, &keys.rotations[j]));
+            }
+            _ => {
+                let mut ms = markers_of(body);
+                if ms.is_empty()
+                    && let Some(base) = base
+                {
+                    ms = by_name.get(base).cloned().unwrap_or_default();
+                }
+                for k in ms {
+                    if let Some(f) = keys.markers.get(k) {
+                        channels.push(("marker", k, f));
+                    }
+                }
+            }
+        }
+        if channels.is_empty() {
+            continue;
+        }
+        let mut frames: Vec<usize> = channels.iter().flat_map(|c| c.2.iter().map(|&f| f as usize)).collect();
+        frames.sort_unstable();
+        frames.dedup();
+        body.keys = Some(BodyKeys {
+            bound: keys.bound,
+            keys: channels.iter().map(|c| c.2.len()).sum(),
+            frames,
+            error: channels.iter().map(|c| reached(c.0, c.1)).fold(0.0, f64::max),
+        });
+    }
+}
+
 /// The annotation of a take with nothing to segment (no skeleton or markers, none that moves, no
 /// frames): no bodies, and the reason as its one warning. What `segment` prints for such a take, so that
 /// the defaults finish on every file the readers read.
@@ -849,6 +910,7 @@ fn annotate(
                 .collect(),
             episodes: Vec::new(),
             contacts: Vec::new(),
+            keys: None,
             frame: None,
             bound: None,
             bound_reason: None,

@@ -149,6 +149,24 @@ pub struct BodyAnnotation {
     /// (`understand::contacts`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub contacts: Vec<ContactAnnotation>,
+    /// The sparse keys of the channels that move this body, when `--key-error` chose them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub keys: Option<BodyKeys>,
+}
+
+/// What `--key-error D` keeps of the channels that move a body: a skeleton joint's body its rotation, a
+/// translation body (`NAME translation`) its joint's translation, a marker body its markers' positions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct BodyKeys {
+    /// The bound D asked for, metres (the whole chain's: each channel was held to its share).
+    pub bound: f64,
+    /// Keys over the body's channels (one per channel per kept frame).
+    pub keys: usize,
+    /// The frames at which any of them has a key, 0-based, increasing.
+    pub frames: Vec<usize>,
+    /// The largest error the interpolated channels reach, metres (a rotation's at its lever arm, the
+    /// farthest point it moves).
+    pub error: f64,
 }
 
 /// A stretch of frames `[start, end)`, 0-based, in which a body rests on the floor.
@@ -361,6 +379,7 @@ mod tests {
                 }],
                 episodes: vec![],
                 contacts: Vec::new(),
+                keys: None,
                 frame: Some("skeleton".into()),
                 bound: None,
                 bound_reason: None,

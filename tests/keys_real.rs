@@ -133,3 +133,72 @@ fn every_world_position_stays_within_5_mm_at_every_frame_and_validates() {
     let files = holds(0.005, "5mm");
     tools::khronos_validator_finds_nothing(&files);
 }
+
+/// `segment --key-error D --json` gives every body the keys the GLB holds on the channels that move it
+/// (read back by the `gltf` crate): a joint's body its rotation channel's key count and times, its
+/// translation body its translation's, a marker body the sum over its markers' translation channels; the
+/// worst error each body reports is within D; and `convert --episodes --key-error D` carries the same
+/// keys in its annotation.
+#[test]
+fn segment_json_gives_each_body_the_keys_the_file_holds() {
+    let dir = tools::temp_dir("keys_real", "segment");
+    let d = 0.002;
+    for rel in ["bvh/xia_angry_13_000.bvh", "c3d/c3dorg-s03_gait-pig.c3d"] {
+        let Some(input) = data(rel) else { continue };
+        let o = Command::new(env!("CARGO_BIN_EXE_mocapseg"))
+            .arg("segment")
+            .arg(&input)
+            .args(["--json", "--key-error", &d.to_string()])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let glb = dir.join(format!("{}.glb", rel.replace('/', "_")));
+        convert(&input, &glb, &["--key-error", &d.to_string(), "--episodes"]);
+        let loaded = load(&glb);
+        let channels = read_animation(&loaded, 0);
+        let names: Vec<String> = loaded.doc.nodes().map(|n| n.name().unwrap_or("").to_string()).collect();
+        let keys_of = |node: &str, property: gltf::animation::Property| -> Option<&gltf_read::Sampled> {
+            channels.iter().find(|c| names[c.node] == node && c.property == property)
+        };
+        let mut checked = 0;
+        for body in doc["bodies"].as_array().unwrap() {
+            let name = body["name"].as_str().unwrap();
+            let keys = &body["keys"];
+            assert!(keys.is_object(), "{rel}: body {name} has no keys");
+            let (count, frames) =
+                (keys["keys"].as_u64().unwrap() as usize, keys["frames"].as_array().unwrap());
+            assert!(keys["error"].as_f64().unwrap() <= d, "{rel}: {name}: {}", keys["error"]);
+            let frame = body["frame"].as_str().unwrap_or("");
+            use gltf::animation::Property::{Rotation, Translation};
+            let want = if frame == "skeleton" {
+                keys_of(name, Rotation).map(|c| c.times.len())
+            } else if frame == "world" && rel.ends_with(".bvh") {
+                keys_of(name.strip_suffix(" translation").unwrap(), Translation).map(|c| c.times.len())
+            } else if frame != "world" {
+                let markers = body["markers"].as_array().unwrap();
+                Some(
+                    markers
+                        .iter()
+                        .map(|m| keys_of(m.as_str().unwrap(), Translation).map_or(2, |c| c.times.len()))
+                        .sum(),
+                )
+            } else {
+                None // a marker body's translation: its markers' keys, checked on the body itself
+            };
+            if let Some(want) = want {
+                assert_eq!(count, want, "{rel}: body {name}: {count} keys, the file holds {want}");
+                checked += 1;
+            }
+            assert!(!frames.is_empty() && frames.len() <= count, "{rel}: {name}: {} frames", frames.len());
+        }
+        assert!(checked > 3, "{rel}: only {checked} bodies checked");
+        // the export's annotation carries the same keys as segment's (same defaults, plus episodes)
+        let json = loaded.doc.animations().next().unwrap().extras().as_ref().map(|r| r.get().to_string());
+        let extras: serde_json::Value = serde_json::from_str(&json.expect("extras")).unwrap();
+        let exported = extras["mocapseg"]["bodies"].as_array().unwrap();
+        for (a, b) in doc["bodies"].as_array().unwrap().iter().zip(exported) {
+            assert_eq!(a["keys"], b["keys"], "{rel}: {}", a["name"]);
+        }
+    }
+}

@@ -262,3 +262,28 @@ fn refusals_are_one_line() {
     assert_eq!(std::fs::read(&copy).unwrap(), std::fs::read(&input).unwrap());
     assert_eq!(stderr(&o).trim().lines().count(), 1);
 }
+
+/// `report --key-error D`: the page's annotation is `segment --episodes --json --key-error D`'s, every body
+/// with its keys (which the page draws on the error plot; scripts/check_report.sh holds the drawing).
+#[test]
+fn a_key_error_page_carries_each_bodys_keys() {
+    let page = tmp("keys").join("gait.html");
+    let input = sample("c3dorg-s03_gait-pig.c3d");
+    let o = run(bin().arg("report").arg(&input).arg("-o").arg(&page).args(["--key-error", "0.002"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let data = page_data(&std::fs::read_to_string(&page).unwrap());
+    let o = run(bin().arg("segment").arg(&input).args(["--episodes", "--json", "--key-error", "0.002"]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let segment: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(data["annotation"], segment);
+    let bodies = segment["bodies"].as_array().unwrap();
+    assert!(!bodies.is_empty());
+    for b in bodies {
+        let k = &b["keys"];
+        assert!(
+            k["keys"].as_u64().unwrap() >= 2 && k["error"].as_f64().unwrap() <= 0.002,
+            "{}: {k}",
+            b["name"]
+        );
+    }
+}

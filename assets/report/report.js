@@ -149,7 +149,9 @@
   const eCanvas = el("canvas", { height: "150" }, errPanel);
   el("div", { class: "note" }, errPanel,
     "Per body, each segment's L∞ error (the largest marker's root of summed squared error on the segment, mm) as a step function over its frames" +
-    (linf ? `; dashed: the bound D = ${fmt(1000 * A.settings.bound, 1)} mm.` : ".") + " The body under the mouse in the timeline is drawn in colour.");
+    (linf ? `; dashed: the bound D = ${fmt(1000 * A.settings.bound, 1)} mm.` : ".") + " The body under the mouse in the timeline is drawn in colour." +
+    (A.bodies.some((b) => b.keys) ? " Green ticks: the frames where the sparse keys of --key-error keep a key on the body's channels." : ""));
+  const eKeys = el("div", { class: "note", id: "keys" }, errPanel);
 
   const niceStep = (raw) => {
     const p = Math.pow(10, Math.floor(Math.log10(raw)));
@@ -507,6 +509,18 @@
     }
     g.fillStyle = "#1565c0";
     if (A.bodies[selected]) g.fillText(A.bodies[selected].name, l + 4, t + 9);
+    // the selected body's sparse keys (segment/report --key-error): a tick at each kept frame
+    const k = A.bodies[selected] && A.bodies[selected].keys;
+    if (k) {
+      g.fillStyle = "#2e7d32";
+      for (const f of k.frames) g.fillRect(X(f) - 0.5, h - bt - 6, 1, 6);
+      eKeys.textContent = `${A.bodies[selected].name}: ${k.keys} keys at ${k.frames.length} of ${N} frames, ` +
+        `worst ${fmt(1000 * k.error, 3)} mm within --key-error ${fmt(1000 * k.bound, 3)} mm.`;
+      eCanvas.dataset.keys = String(k.frames.length);
+    } else {
+      eKeys.textContent = "";
+      delete eCanvas.dataset.keys;
+    }
     g.fillStyle = "#d50000"; g.fillRect(X(current) - 0.5, 0, 1.5, h);
   }
   function drawPlots() { drawErrorK(); drawGaps(); drawErrorTime(); }

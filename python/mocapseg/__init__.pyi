@@ -101,6 +101,7 @@ def segment(
     take: Optional[str] = None,
     fill_gaps: bool = False,
     max_gap: Optional[float] = None,
+    key_error: Optional[float] = None,
 ) -> Dict[str, Any]: ...
 def convert(
     src: Union[Take, PathLike],

@@ -480,6 +480,12 @@ fn segment(py: Python<'_>, src: &Bound<'_, PyAny>, flags: Vec<String>) -> PyResu
         let options = a.analysis.options(true)?.ok_or_else(|| anyhow::anyhow!("no analysis asked"))?;
         let mut warnings = Vec::new();
         let annotation = if matches!(src, Source::Path(_)) && is_signal(&path) {
+            if let Some(d) = a.key_error {
+                return Err(cli::usage(format!(
+                    "--key-error {d} applies to captures (skeletons and markers); {} is a signal",
+                    path.display()
+                )));
+            }
             a.analysis.check_signal(&path)?;
             let signal = mocapseg::segment::signal_io::read_signal(&path)?;
             mocapseg::analysis::analyse_signal(&signal, a.analysis.rate.unwrap_or(1.0), &options)?.0
@@ -488,7 +494,12 @@ fn segment(py: Python<'_>, src: &Bound<'_, PyAny>, flags: Vec<String>) -> PyResu
             a.analysis.check_format(&path, take.source.format)?;
             warnings.extend(cli::path_warnings(&take, &path));
             match mocapseg::analysis::analyse_take(&take, &options) {
-                Ok((annotation, _)) => {
+                Ok((mut annotation, _)) => {
+                    if let Some(d) = a.key_error {
+                        // each body's keys as `segment --key-error` gives them
+                        let keys = mocapseg::segment::keys::key_frames(&take, d)?;
+                        mocapseg::analysis::annotate_keys(&take, &mut annotation, &keys);
+                    }
                     warnings.extend(analysis_warnings(&path, &annotation));
                     annotation
                 }

@@ -163,7 +163,9 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
             .zip(&outputs)
             .filter_map(|(input, out)| Some((input.clone(), out.clone().ok()?)))
             .collect();
-        pool.install(|| super::report::batch_reports(&args.analysis, &args.read, &args.output, &items))?
+        pool.install(|| {
+            super::report::batch_reports(&args.analysis, &args.read, &args.output, &items, args.key_error)
+        })?
     } else {
         0
     };

@@ -24,7 +24,11 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(d) = args.key_error {
         let format = mocapseg::write::OutputFormat::from_path(&args.output)?;
-        options.keys = Some(mocapseg::write::sparse_keys(&take, format, d)?);
+        let keys = mocapseg::write::sparse_keys(&take, format, d)?;
+        if let Some(annotation) = options.annotation.as_mut() {
+            mocapseg::analysis::annotate_keys(&take, annotation, &keys);
+        }
+        options.keys = Some(keys);
     }
     mocapseg::write::write_any(&take, &args.output, &options)?;
     // printed once the output is written: a refusal is its one line, without the warnings that led to it

@@ -190,6 +190,10 @@ pub struct ReportArgs {
     /// Do not find episodes (nor primitives, unless --codebook or --quant-step asks: boxes are then grey).
     #[arg(long)]
     pub no_episodes: bool,
+    /// Also draw, on the error plot, the sparse keys `convert OUT.glb --key-error D` keeps on each body's
+    /// channels (and give each body its `keys`, as `segment --key-error`).
+    #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
+    pub key_error: Option<f64>,
     #[command(flatten)]
     pub analysis: AnalysisArgs,
     #[command(flatten)]
@@ -368,6 +372,10 @@ pub struct SegmentArgs {
     /// Print the annotation document as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Also give each body the sparse keys `convert OUT.glb --key-error D` would write on the channels
+    /// that move it (its `keys`: how many, at which frames, the worst error they reach).
+    #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
+    pub key_error: Option<f64>,
     #[command(flatten)]
     pub analysis: AnalysisArgs,
     #[command(flatten)]

@@ -36,7 +36,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     let t0 = Instant::now();
     let take = args.read.load(&args.input)?;
     print_warnings(&take, &args.input);
-    let made = make(&take, &options)?;
+    let made = make(&take, &options, args.key_error)?;
     super::print_analysis_warnings(&args.input, &made.annotation);
     mocapseg::write::atomic_write(&args.output, made.html.as_bytes())?;
     if let Some(svg) = &args.svg {
@@ -67,9 +67,14 @@ struct Made {
     curve_seconds: f64,
 }
 
-fn make(take: &mocapseg::Take, options: &Options) -> anyhow::Result<Made> {
+/// `key_error`: each body also gets the sparse keys `--key-error D` keeps (drawn on the error plot).
+fn make(take: &mocapseg::Take, options: &Options, key_error: Option<f64>) -> anyhow::Result<Made> {
     let t0 = Instant::now();
-    let (annotation, _) = analysis::analyse_take(take, options)?;
+    let (mut annotation, _) = analysis::analyse_take(take, options)?;
+    if let Some(d) = key_error {
+        let keys = mocapseg::segment::keys::key_frames(take, d)?;
+        analysis::annotate_keys(take, &mut annotation, &keys);
+    }
     let analysis_seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let curves = analysis::error_curves(take, options, &annotation, curve_ks)?;
@@ -86,6 +91,7 @@ pub fn batch_reports(
     read: &super::InputArgs,
     out_dir: &Path,
     items: &[(PathBuf, PathBuf)],
+    key_error: Option<f64>,
 ) -> anyhow::Result<usize> {
     use rayon::prelude::*;
     let options = report_options(analysis, true)?;
@@ -97,7 +103,7 @@ pub fn batch_reports(
             let r = (|| -> anyhow::Result<mocapseg::annotation::Annotation> {
                 mocapseg::write::check_not_input(input, &page)?;
                 let take = read.load(input)?;
-                let made = make(&take, &options)?;
+                let made = make(&take, &options, key_error)?;
                 if let Some(dir) = page.parent() {
                     std::fs::create_dir_all(dir)
                         .with_context(|| format!("{}: cannot create", dir.display()))?;

@@ -28,6 +28,12 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
                 args.input.display()
             )));
         }
+        if let Some(d) = args.key_error {
+            return Err(usage(format!(
+                "--key-error {d} applies to captures (skeletons and markers); {} is a signal",
+                args.input.display()
+            )));
+        }
         args.analysis.check_signal(&args.input)?;
         let signal = mocapseg::segment::signal_io::read_signal(&args.input)?;
         let rate = args.analysis.rate.unwrap_or(1.0);
@@ -40,7 +46,11 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
         filled = args.fill.apply(&mut take, &args.input);
         // warnings printed once the analysis is done: a refusal is its one line
         match analysis::analyse_take(&take, &options) {
-            Ok((annotation, timings)) => {
+            Ok((mut annotation, timings)) => {
+                if let Some(d) = args.key_error {
+                    let keys = mocapseg::segment::keys::key_frames(&take, d)?;
+                    analysis::annotate_keys(&take, &mut annotation, &keys);
+                }
                 print_warnings(&take, &args.input);
                 super::print_analysis_warnings(&args.input, &annotation);
                 (annotation, timings)
@@ -113,6 +123,17 @@ fn table(a: &Annotation, timings: &[analysis::Timing]) -> String {
             t.seconds,
             b.method
         );
+        if let Some(k) = &b.keys {
+            let _ = writeln!(
+                o,
+                "    keys {} at {} of {} frames, worst {:.3} mm (--key-error {} mm)",
+                k.keys,
+                k.frames.len(),
+                a.frames,
+                k.error * 1e3,
+                k.bound * 1e3
+            );
+        }
         if b.episodes.len() > 1 {
             let ids: Vec<String> = b.episodes.iter().map(|e| e.id.to_string()).collect();
             let _ = writeln!(o, "{:<28} {} episodes, ids {}", "", b.episodes.len(), ids.join(" "));

@@ -495,6 +495,7 @@ mod tests {
             segments,
             episodes: vec![],
             contacts: Vec::new(),
+            keys: None,
         }
     }
 

@@ -165,6 +165,7 @@ mod tests {
                 .collect(),
             episodes: vec![],
             contacts: Vec::new(),
+            keys: None,
             frame: None,
             bound: None,
             bound_reason: None,

@@ -485,6 +485,7 @@ mod tests {
                     segments,
                     episodes: vec![],
                     contacts: Vec::new(),
+                    keys: None,
                     frame: None,
                     bound: None,
                     bound_reason: None,

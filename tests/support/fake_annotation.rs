@@ -83,6 +83,7 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
         };
         annotated.push(BodyAnnotation {
             contacts,
+            keys: None,
             name,
             markers,
             model: "newton".into(),
