@@ -298,6 +298,15 @@ def test_convert_writes_an_annotated_glb(tmp_path):
     assert mocapseg.read(bvh).frames == take.frames
 
 
+def test_segment_key_error_gives_each_body_the_clis_keys():
+    """segment(..., key_error=D) is `segment --json --key-error D`: every body with its keys, within D."""
+    doc = mocapseg.segment(BVH, key_error=0.002)
+    code, out, _ = cli("segment", BVH, "--json", "--key-error", "0.002")
+    assert code == 0 and doc == json.loads(out)
+    assert doc["bodies"] and all(b["keys"]["error"] <= 0.002 and b["keys"]["keys"] >= 2 for b in doc["bodies"])
+    assert "keys" not in mocapseg.segment(BVH)["bodies"][0]
+
+
 def test_convert_key_error_writes_the_clis_sparse_keys(tmp_path):
     """convert(..., key_error=D) is `convert --key-error D`: the same bytes as the command line's for .glb
     and .usda, smaller than the key-per-frame export, and the same usage error for a format that keys
