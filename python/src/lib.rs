@@ -480,6 +480,12 @@ fn segment(py: Python<'_>, src: &Bound<'_, PyAny>, flags: Vec<String>) -> PyResu
         let options = a.analysis.options(true)?.ok_or_else(|| anyhow::anyhow!("no analysis asked"))?;
         let mut warnings = Vec::new();
         let annotation = if matches!(src, Source::Path(_)) && is_signal(&path) {
+            if let Some(d) = a.key_error {
+                return Err(cli::usage(format!(
+                    "--key-error {d} applies to captures (skeletons and markers); {} is a signal",
+                    path.display()
+                )));
+            }
             a.analysis.check_signal(&path)?;
             let signal = mocapseg::segment::signal_io::read_signal(&path)?;
             mocapseg::analysis::analyse_signal(&signal, a.analysis.rate.unwrap_or(1.0), &options)?.0
@@ -488,7 +494,12 @@ fn segment(py: Python<'_>, src: &Bound<'_, PyAny>, flags: Vec<String>) -> PyResu
             a.analysis.check_format(&path, take.source.format)?;
             warnings.extend(cli::path_warnings(&take, &path));
             match mocapseg::analysis::analyse_take(&take, &options) {
-                Ok((annotation, _)) => {
+                Ok((mut annotation, _)) => {
+                    if let Some(d) = a.key_error {
+                        // each body's keys as `segment --key-error` gives them
+                        let keys = mocapseg::segment::keys::key_frames(&take, d)?;
+                        mocapseg::analysis::annotate_keys(&take, &mut annotation, &keys);
+                    }
                     warnings.extend(analysis_warnings(&path, &annotation));
                     annotation
                 }
@@ -524,6 +535,7 @@ fn convert(
             a.read.check()?;
         }
         let analysis = a.analysis.options(false)?;
+        cli::convert::check_key_error(a.key_error, &dst)?;
         mocapseg::write::check_not_input(&path, &dst)?;
         let take = take_of(&src, &a.read, &flags)?;
         a.analysis.check_format(&path, take.source.format)?;
@@ -542,8 +554,9 @@ fn convert(
             }
         }
         if let Some(d) = a.key_error {
-            // sparse keys as `convert --key-error`; write_any refuses them for formats that key every frame
-            write.keys = Some(mocapseg::segment::keys::key_frames(&take, d)?);
+            // sparse keys as `convert --key-error` chooses them for the output's format
+            let format = mocapseg::write::OutputFormat::from_path(&dst)?;
+            write.keys = Some(mocapseg::write::sparse_keys(&take, format, d)?);
         }
         mocapseg::write::write_any(&take, &dst, &write)?;
         let mut warnings = cli::path_warnings(&take, &path);

@@ -96,10 +96,10 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
         return Err(usage("--rate applies to CSV/NPY signals; batch reads captures, which state their rate"));
     }
     if let Some(d) = args.key_error
-        && !matches!(args.to.as_str(), "glb" | "gltf")
+        && !matches!(args.to.as_str(), "glb" | "gltf" | "usda")
     {
         return Err(usage(format!(
-            "--key-error {d} applies to --to glb and --to gltf; {} keeps a key at every frame",
+            "--key-error {d} applies to --to glb, gltf and usda; {} keeps a key at every frame",
             args.to
         )));
     }
@@ -163,7 +163,9 @@ pub fn run(args: &BatchArgs) -> anyhow::Result<ExitCode> {
             .zip(&outputs)
             .filter_map(|(input, out)| Some((input.clone(), out.clone().ok()?)))
             .collect();
-        pool.install(|| super::report::batch_reports(&args.analysis, &args.read, &args.output, &items))?
+        pool.install(|| {
+            super::report::batch_reports(&args.analysis, &args.read, &args.output, &items, args.key_error)
+        })?
     } else {
         0
     };
@@ -295,7 +297,8 @@ fn convert_one(
         }
         let (mut write_options, notes) = super::convert::annotate(&take, input, analysis)?;
         if let Some(d) = args.key_error {
-            write_options.keys = Some(mocapseg::segment::keys::key_frames(&take, d)?);
+            let format = mocapseg::write::OutputFormat::from_path(out)?;
+            write_options.keys = Some(mocapseg::write::sparse_keys(&take, format, d)?);
         }
         report.warnings.extend(notes);
         if let Some((filled, fill_notes)) = filled {

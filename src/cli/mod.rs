@@ -7,7 +7,7 @@
 //! the range check, not the parser, answers.
 
 mod batch;
-mod convert;
+pub mod convert;
 mod episodes;
 mod fill;
 mod inspect;
@@ -113,6 +113,9 @@ pub struct LibraryBuildArgs {
     /// motions.
     #[arg(long, value_parser = ["glb", "gltf", "usda"])]
     pub to: Option<String>,
+    /// With --to: sparse keys within D metres of every world position, as `convert --key-error`.
+    #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
+    pub key_error: Option<f64>,
     /// Also write each take's report page into DIR/reports/ (the index links each clip to it).
     #[arg(long)]
     pub report: bool,
@@ -191,6 +194,10 @@ pub struct ReportArgs {
     /// Do not find episodes (nor primitives, unless --codebook or --quant-step asks: boxes are then grey).
     #[arg(long)]
     pub no_episodes: bool,
+    /// Also draw, on the error plot, the sparse keys `convert OUT.glb --key-error D` keeps on each body's
+    /// channels (and give each body its `keys`, as `segment --key-error`).
+    #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
+    pub key_error: Option<f64>,
     #[command(flatten)]
     pub analysis: AnalysisArgs,
     #[command(flatten)]
@@ -348,9 +355,10 @@ pub struct ConvertArgs {
     /// The output file: .glb, .gltf (with a .bin beside it), .usda, .bvh, .c3d or .trc.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Sparse keys (.glb, .gltf): every channel keeps only the keys it needs so that every joint's (or
-    /// marker's) world position, interpolated as a glTF reader does, stays within D metres of the
-    /// key-per-frame export at every frame. Example: --key-error 0.001 (1 mm).
+    /// Sparse keys (.glb, .gltf, .usda): every channel keeps only the keys it needs (in .usda, every
+    /// joint's rotations share their time samples, likewise translations and markers) so that every
+    /// joint's (or marker's) world position, interpolated as a glTF or USD reader does, stays within D
+    /// metres of the key-per-frame export at every frame. Example: --key-error 0.001 (1 mm).
     #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
     pub key_error: Option<f64>,
     #[command(flatten)]
@@ -368,6 +376,10 @@ pub struct SegmentArgs {
     /// Print the annotation document as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Also give each body the sparse keys `convert OUT.glb --key-error D` would write on the channels
+    /// that move it (its `keys`: how many, at which frames, the worst error they reach).
+    #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
+    pub key_error: Option<f64>,
     #[command(flatten)]
     pub analysis: AnalysisArgs,
     #[command(flatten)]
@@ -462,7 +474,7 @@ pub struct BatchArgs {
     /// Output format.
     #[arg(long, default_value = "glb", value_parser = ["glb", "gltf", "usda", "bvh", "c3d", "trc"])]
     pub to: String,
-    /// Sparse keys within D metres of every world position (--to glb or gltf), as `convert --key-error`.
+    /// Sparse keys within D metres of every world position (--to glb, gltf or usda), as `convert --key-error`.
     #[arg(long, value_name = "D", value_parser = positive, allow_negative_numbers = true)]
     pub key_error: Option<f64>,
     /// Convert only shard I of N (1-based) of the sorted file list, e.g. for a cluster job array; `auto`

@@ -499,6 +499,7 @@ mod tests {
             segments,
             episodes: vec![],
             contacts: Vec::new(),
+            keys: None,
         }
     }
 
