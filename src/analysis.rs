@@ -813,6 +813,7 @@ fn annotate(
         whole_body: None,
         warnings: Vec::new(),
         filled: Vec::new(),
+        gait_events: Vec::new(),
     };
     let mut body_symbols: Vec<Vec<u32>> = Vec::new();
     let mut movement_classes: Vec<Option<Vec<u32>>> = Vec::new();

@@ -36,6 +36,27 @@ pub struct Annotation {
     /// (`crate::fill`): filled samples are not measured ones. Absent when nothing was filled.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub filled: Vec<FilledMarker>,
+    /// The foot strikes and foot offs `--gait-events` found from the foot markers (`crate::gait`), in
+    /// frame order. The events the file already had are not here: they stay the file's, in every output.
+    /// Absent when none was asked or found.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub gait_events: Vec<GaitEventAnnotation>,
+}
+
+/// One detected gait event.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct GaitEventAnnotation {
+    /// "Foot Strike" or "Foot Off", as Vicon Nexus labels them.
+    pub label: String,
+    /// "Left" or "Right" (C3D `EVENT:CONTEXTS`).
+    pub context: String,
+    /// The frame, 0-based.
+    pub frame: usize,
+    /// `frame / frame_rate`, seconds. (A C3D output's `EVENT:TIMES` count from the capture's start: this
+    /// plus `(first_frame - 1) / frame_rate`.)
+    pub time: f64,
+    /// "detected": found by mocapseg, never a lab's.
+    pub source: String,
 }
 
 /// One marker's filled stretches.
@@ -291,6 +312,7 @@ impl Annotation {
             whole_body: None,
             warnings: Vec::new(),
             filled: Vec::new(),
+            gait_events: Vec::new(),
         }
     }
 }
@@ -381,6 +403,13 @@ mod tests {
                     method: "rigid".into(),
                     donors: vec!["LHEE".into(), "LANK".into(), "LMT5".into()],
                 }],
+            }],
+            gait_events: vec![GaitEventAnnotation {
+                label: "Foot Strike".into(),
+                context: "Left".into(),
+                frame: 4,
+                time: 4.0 / 120.0,
+                source: "detected".into(),
             }],
         };
         let text = serde_json::to_string(&doc).unwrap();

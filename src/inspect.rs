@@ -30,7 +30,10 @@ pub struct Summary {
     /// Per marker: frames where it is missing (C3D).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gaps: Option<Vec<MarkerGaps>>,
-    pub events: Vec<Event>,
+    /// In time order, each with its `source`: "file" (the lab's, as the file holds it) or "detected"
+    /// (found by mocapseg's `--gait-events`: now, with `inspect --gait-events`, or in the run that wrote
+    /// the file).
+    pub events: Vec<EventSummary>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub analog: Option<AnalogSummary>,
     pub warnings: Vec<String>,
@@ -48,6 +51,15 @@ pub struct Summary {
     /// names one). Filled by the caller (`read::take_read`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub take_read: Option<TakeRead>,
+}
+
+/// One event and where it came from.
+#[derive(Debug, Clone, Serialize, schemars::JsonSchema)]
+pub struct EventSummary {
+    #[serde(flatten)]
+    pub event: Event,
+    /// "file" or "detected".
+    pub source: String,
 }
 
 /// The take a file's read uses, and why.
@@ -135,8 +147,15 @@ pub fn summarise(take: &Take) -> Summary {
         markers: take.markers.as_ref().map(|m| m.labels.clone()),
         gaps,
         events: {
-            let mut events = take.events.clone();
-            events.sort_by(|a, b| a.time.total_cmp(&b.time));
+            let mut events: Vec<EventSummary> = take
+                .events
+                .iter()
+                .map(|e| EventSummary {
+                    event: e.clone(),
+                    source: if crate::gait::is_detected(e) { "detected" } else { "file" }.into(),
+                })
+                .collect();
+            events.sort_by(|a, b| a.event.time.total_cmp(&b.event.time));
             events
         },
         analog: take.analog.as_ref().map(|a| AnalogSummary {
@@ -239,9 +258,21 @@ pub fn render_text(s: &Summary) -> String {
     if let Some(t) = &s.take_read {
         let _ = writeln!(o, "  take read: {} ({})", t.name, t.why);
     }
-    let _ = writeln!(o, "  {} events", s.events.len());
+    let detected = s.events.iter().filter(|e| e.source == "detected").count();
+    if detected > 0 {
+        let _ = writeln!(
+            o,
+            "  {} events ({} from the file, {detected} detected)",
+            s.events.len(),
+            s.events.len() - detected
+        );
+    } else {
+        let _ = writeln!(o, "  {} events", s.events.len());
+    }
     for e in &s.events {
-        let _ = writeln!(o, "    {:>9.4} s  {} {}", e.time, e.context, e.label);
+        let (e, source) = (&e.event, &e.source);
+        let label = format!("{} {}", e.context, e.label);
+        let _ = writeln!(o, "    {:>9.4} s  {:<24} {source}", e.time, label.trim());
     }
     o
 }

@@ -20,6 +20,7 @@ pub mod annotation;
 pub mod bodies;
 pub mod error;
 pub mod fill;
+pub mod gait;
 pub mod humanoid;
 pub mod inspect;
 pub mod library;

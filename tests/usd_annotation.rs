@@ -150,6 +150,7 @@ fn annotation(take: &Take, bodies: Vec<BodyAnnotation>, whole: bool) -> Annotati
         whole_body,
         warnings: Vec::new(),
         filled: Vec::new(),
+        gait_events: Vec::new(),
     }
 }
 

@@ -286,8 +286,11 @@ fn convert_one(
         let mut take = args.read.load(input)?;
         // a folder mixes formats: a skeleton, which has no gaps, is converted as it is
         let filled = args.fill.apply(&mut take, input);
+        let mut gait_notes = Vec::new();
+        let gait = args.gait.apply(&mut take, input, true, &mut gait_notes)?;
         report.bytes = input_len;
         report.warnings = path_warnings(&take, input);
+        report.warnings.extend(gait_notes);
         let (status, reason) = classify(&take);
         let strict = args.analysis.strict;
         if strict && status != Status::Ok {
@@ -301,6 +304,9 @@ fn convert_one(
         if let Some((filled, fill_notes)) = filled {
             super::fill::annotate(&mut write_options, &take, filled);
             report.warnings.extend(fill_notes);
+        }
+        if let Some(events) = gait {
+            super::gait::annotate(&mut write_options, &take, events);
         }
         if strict && let Some(w) = report.warnings.first() {
             let n = report.warnings.len();
@@ -395,7 +401,10 @@ fn summary(reports: &[FileReport], seconds: f64) -> String {
 fn options_fingerprint(args: &BatchArgs) -> String {
     // --key-error and --fill-gaps only when given, so that the manifests of earlier runs still match
     let keys = args.key_error.map(|d| format!(" --key-error {d}")).unwrap_or_default();
-    let fill = if args.fill.fill_gaps { format!(" {:?}", args.fill) } else { String::new() };
+    let mut fill = if args.fill.fill_gaps { format!(" {:?}", args.fill) } else { String::new() };
+    if args.gait.gait_events {
+        fill.push_str(" --gait-events");
+    }
     format!(
         "mocapseg {} --to {}{keys} {:?} {:?}{fill}",
         env!("CARGO_PKG_VERSION"),

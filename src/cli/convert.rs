@@ -26,7 +26,13 @@ pub fn run(args: &ConvertArgs) -> anyhow::Result<ExitCode> {
     args.fill.check_format(&args.input, take.source.format)?;
     // filled before the analysis, which then sees the filled samples as data
     let filled = args.fill.apply(&mut take, &args.input);
+    let mut gait_notes = Vec::new();
+    let gait = args.gait.apply(&mut take, &args.input, false, &mut gait_notes)?;
     let (mut options, mut notes) = annotate(&take, &args.input, analysis.as_ref())?;
+    notes.extend(gait_notes);
+    if let Some(events) = gait {
+        super::gait::annotate(&mut options, &take, events);
+    }
     if let Some((filled, fill_notes)) = filled {
         super::fill::annotate(&mut options, &take, filled);
         notes.extend(fill_notes);

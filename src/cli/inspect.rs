@@ -6,9 +6,14 @@ use super::{InspectArgs, print_warnings};
 
 pub fn run(args: &InspectArgs) -> anyhow::Result<ExitCode> {
     args.input.check()?;
-    let take = args.input.load(&args.file)?;
+    let mut take = args.input.load(&args.file)?;
     args.input.check_format(&args.file, take.source.format)?;
+    let mut notes = Vec::new();
+    args.gait.apply(&mut take, &args.file, false, &mut notes)?;
     print_warnings(&take, &args.file);
+    for n in notes {
+        eprintln!("mocapseg: warning: {n}");
+    }
     let mut summary = mocapseg::inspect::summarise(&take);
     summary.takes = mocapseg::read::takes(&args.file)?;
     summary.take_read = mocapseg::read::take_read(&args.file, args.input.take.as_deref())?

@@ -10,6 +10,7 @@ mod batch;
 mod convert;
 mod episodes;
 mod fill;
+mod gait;
 mod inspect;
 mod library;
 mod report;
@@ -335,6 +336,8 @@ pub struct InspectArgs {
     pub json: bool,
     #[command(flatten)]
     pub input: InputArgs,
+    #[command(flatten)]
+    pub gait: gait::GaitArgs,
 }
 
 #[derive(Debug, Args)]
@@ -355,6 +358,8 @@ pub struct ConvertArgs {
     pub analysis: AnalysisArgs,
     #[command(flatten)]
     pub fill: fill::FillArgs,
+    #[command(flatten)]
+    pub gait: gait::GaitArgs,
 }
 
 #[derive(Debug, Args)]
@@ -370,6 +375,8 @@ pub struct SegmentArgs {
     pub read: InputArgs,
     #[command(flatten)]
     pub fill: fill::FillArgs,
+    #[command(flatten)]
+    pub gait: gait::GaitArgs,
 }
 
 /// What to find in a take (shared by `segment` and `convert`).
@@ -489,6 +496,8 @@ pub struct BatchArgs {
     pub read: InputArgs,
     #[command(flatten)]
     pub fill: fill::FillArgs,
+    #[command(flatten)]
+    pub gait: gait::GaitArgs,
 }
 
 /// Parses the arguments and runs the subcommand.

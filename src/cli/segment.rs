@@ -21,7 +21,15 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
     args.fill.check()?;
     let options = args.analysis.options(true)?.context("no analysis asked")?;
     let mut filled = None;
+    let mut gait = None;
+    let mut gait_notes = Vec::new();
     let (mut annotation, timings) = if is_signal(&args.input) {
+        if args.gait.gait_events {
+            return Err(usage(format!(
+                "--gait-events applies to captures (C3D, TRC); {} is a signal",
+                args.input.display()
+            )));
+        }
         if args.fill.fill_gaps {
             return Err(usage(format!(
                 "--fill-gaps applies to marker files (C3D, TRC); {} is a signal",
@@ -38,6 +46,7 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
         args.analysis.check_format(&args.input, take.source.format)?;
         args.fill.check_format(&args.input, take.source.format)?;
         filled = args.fill.apply(&mut take, &args.input);
+        gait = args.gait.apply(&mut take, &args.input, false, &mut gait_notes)?;
         // warnings printed once the analysis is done: a refusal is its one line
         match analysis::analyse_take(&take, &options) {
             Ok((annotation, timings)) => {
@@ -58,6 +67,12 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
             eprintln!("mocapseg: warning: {n}");
         }
         annotation.filled = filled;
+    }
+    for n in gait_notes {
+        eprintln!("mocapseg: warning: {n}");
+    }
+    if let Some(events) = gait {
+        annotation.gait_events = events;
     }
     if args.json {
         super::emit(&serde_json::to_string_pretty(&annotation)?)?;

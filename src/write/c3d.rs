@@ -331,6 +331,42 @@ pub fn to_bytes(take: &Take) -> Result<Vec<u8>> {
                 locked: false,
             },
         );
+        if param_events.iter().any(|e| crate::gait::is_detected(e)) {
+            // events added to the file's (gait events): the per-event arrays Vicon Nexus writes, the file's
+            // own values kept for its own events, in file order (they come first)
+            let own = param_events.iter().filter(|e| !crate::gait::is_detected(e)).count();
+            let old_numbers = |name: &str| -> Vec<f64> {
+                crate::read::c3d::find_in(g, name)
+                    .filter(|p| p.dimensions.len() <= 1)
+                    .map(crate::read::c3d::numbers)
+                    .unwrap_or_default()
+            };
+            let (old_icons, old_flags) = (old_numbers("ICON_IDS"), old_numbers("GENERIC_FLAGS"));
+            let old_subjects: Vec<String> =
+                crate::read::c3d::find_in(g, "SUBJECTS").map(crate::read::c3d::strings).unwrap_or_default();
+            let subject = old_subjects.first().cloned().unwrap_or_else(|| subject_name(take));
+            let mut icons = Vec::with_capacity(n);
+            let mut flags = Vec::with_capacity(n);
+            let mut subjects = Vec::with_capacity(n);
+            for (i, e) in param_events.iter().enumerate() {
+                let kept = i < own;
+                let icon = match e.label.as_str() {
+                    "Foot Strike" => 1,
+                    "Foot Off" => 2,
+                    _ => 0,
+                };
+                icons.push(if kept { old_icons.get(i).map_or(icon, |&v| v as i16) } else { icon });
+                flags.push(if kept { old_flags.get(i).map_or(0, |&v| v as i16) } else { 0 });
+                subjects.push(if kept {
+                    old_subjects.get(i).cloned().unwrap_or_default()
+                } else {
+                    subject.clone()
+                });
+            }
+            set(g, "ICON_IDS", "Event icon ids", int16_array(&icons));
+            set(g, "GENERIC_FLAGS", "Event generic flags", int16_array(&flags));
+            set_strings_split(g, "SUBJECTS", "Event subjects", &subjects);
+        }
         for extra in ["ICON_IDS", "GENERIC_FLAGS", "SUBJECTS"] {
             if let Some(p) = crate::read::c3d::find_in(g, extra)
                 && (p.dimensions.last().copied().unwrap_or(0) != n || p.dimensions.len() > 2)
@@ -458,6 +494,17 @@ fn group<'a>(groups: &'a mut Vec<ParameterGroup>, name: &str, description: &str)
         }
     };
     &mut groups[i]
+}
+
+/// The subject the take's events belong to: `SUBJECTS:NAMES`' first name, else empty.
+fn subject_name(take: &Take) -> String {
+    take.parameters
+        .iter()
+        .find(|g| g.name.eq_ignore_ascii_case("SUBJECTS"))
+        .and_then(|g| crate::read::c3d::find_in(g, "NAMES"))
+        .map(crate::read::c3d::strings)
+        .and_then(|v| v.into_iter().next())
+        .unwrap_or_default()
 }
 
 /// Sets a parameter, keeping its place, description and lock when it exists.

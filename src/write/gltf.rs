@@ -2113,6 +2113,7 @@ mod tests {
             }),
             warnings: Vec::new(),
             filled: Vec::new(),
+            gait_events: Vec::new(),
         }
     }
 

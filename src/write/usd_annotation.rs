@@ -493,6 +493,7 @@ mod tests {
             whole_body: None,
             warnings: Vec::new(),
             filled: Vec::new(),
+            gait_events: Vec::new(),
         }
     }
 

@@ -179,5 +179,6 @@ pub fn fake_annotation(take: &Take, base: usize) -> Annotation {
         whole_body: Some(SequenceAnnotation { intervals, symbols, labels, episodes, activities }),
         warnings: Vec::new(),
         filled: Vec::new(),
+        gait_events: Vec::new(),
     }
 }

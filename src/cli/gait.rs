@@ -1,0 +1,93 @@
+//! `--gait-events` (convert, segment, batch): foot strikes and foot offs found from the foot markers
+//! (`mocapseg::gait`), added to the take's events (kept beside the file's own, never over them) and to
+//! the annotation.
+
+use std::path::Path;
+
+use clap::Args;
+use mocapseg::annotation::{Annotation, GaitEventAnnotation};
+use mocapseg::gait;
+
+/// Gait events (marker inputs: C3D, TRC).
+#[derive(Debug, Clone, Args)]
+pub struct GaitArgs {
+    /// Find `Foot Strike` and `Foot Off` events (context Left/Right) from the foot markers (heel, toe,
+    /// ankle: LHEE, LTOE, LANK, ...) and the feet's floor contacts, and write them with the take's own
+    /// events (C3D EVENT group as Vicon writes it, glTF and Blender markers, USD layer data) and in the
+    /// annotation (`gait_events`). The file's own events are kept as they are. A take without named foot
+    /// markers is an error (in `batch`, a warning).
+    ///
+    /// Example: mocapseg convert samples/c3dorg-s03_gait-pig.c3d -o events.c3d --gait-events
+    #[arg(long)]
+    pub gait_events: bool,
+}
+
+impl GaitArgs {
+    /// Finds the events when asked, adds them to the take's events and returns them for the annotation
+    /// (`None` when not asked). A take without feet is an error naming `input` and what was looked for,
+    /// or, with `lenient` (batch), a warning in `notes`. A take whose feet never strike is a warning.
+    pub fn apply(
+        &self,
+        take: &mut mocapseg::Take,
+        input: &Path,
+        lenient: bool,
+        notes: &mut Vec<String>,
+    ) -> anyhow::Result<Option<Vec<GaitEventAnnotation>>> {
+        if !self.gait_events {
+            return Ok(None);
+        }
+        let feet = gait::foot_markers(take);
+        if feet.is_empty() {
+            let what = if take.markers.is_none() {
+                "it has no markers (a skeleton take)".to_string()
+            } else {
+                "none of its markers names a heel, toe, ankle or foot marker of a side (LHEE, RTOE, LANK, \
+                 R.TO, LFT1, ...)"
+                    .to_string()
+            };
+            let message = format!("{}: --gait-events: no feet to find events on: {what}", input.display());
+            if lenient {
+                notes.push(format!("{message}; written without gait events"));
+                return Ok(Some(Vec::new()));
+            }
+            anyhow::bail!("{message}");
+        }
+        let events = gait::detect(take, &feet, &gait::GaitOptions::default());
+        if events.is_empty() {
+            notes.push(format!(
+                "{}: --gait-events: the feet ({}) never strike or leave the floor: no gait events",
+                input.display(),
+                feet.iter().map(|f| gait::context(f.side)).collect::<Vec<_>>().join(", ")
+            ));
+        }
+        take.events.extend(gait::take_events(take, &events));
+        let rate = take.frame_rate;
+        Ok(Some(
+            events
+                .iter()
+                .map(|e| GaitEventAnnotation {
+                    label: e.kind.label().into(),
+                    context: gait::context(e.side).into(),
+                    frame: e.frame,
+                    time: e.frame as f64 / rate,
+                    source: "detected".into(),
+                })
+                .collect(),
+        ))
+    }
+}
+
+/// Puts the detected events into the write options' annotation, making a document with no analysis when
+/// none was asked.
+pub fn annotate(
+    options: &mut mocapseg::write::WriteOptions,
+    take: &mocapseg::Take,
+    events: Vec<GaitEventAnnotation>,
+) {
+    if events.is_empty() {
+        return;
+    }
+    let annotation =
+        options.annotation.get_or_insert_with(|| Annotation::without_analysis(take.frame_rate, take.frames));
+    annotation.gait_events = events;
+}
