@@ -78,6 +78,7 @@ const USAGE: &[(&str, &[&str], &[&str])] = &[
     ("convert", &["--max-gap", "0.3"], &["--max-gap applies to --fill-gaps"]),
     ("segment", &["--fill-gaps"], &["--fill-gaps applies to marker files", "BVH"]),
     ("signal", &["--model", "l2", "--fill-gaps"], &["--fill-gaps applies to marker files", "signal"]),
+    ("signal", &["--model", "l2", "--gait-events"], &["--gait-events applies to captures", "signal"]),
     ("segment", &["--segments", "0"], &["--segments", "at least 1"]),
     ("segment", &["--max-error", "-1"], &["--max-error", "at least 0"]),
     ("segment", &["--segments", "2", "--penalty", "1"], &["--segments and --penalty"]),

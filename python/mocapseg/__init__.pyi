@@ -69,6 +69,7 @@ def read(
     fps: Optional[float] = None,
     ignore_residual: bool = False,
     take: Optional[str] = None,
+    gait_events: bool = False,
 ) -> Take: ...
 def segment(
     take_or_path: Union[Take, PathLike],
@@ -99,6 +100,7 @@ def segment(
     fps: Optional[float] = None,
     ignore_residual: bool = False,
     take: Optional[str] = None,
+    gait_events: bool = False,
     fill_gaps: bool = False,
     max_gap: Optional[float] = None,
 ) -> Dict[str, Any]: ...
@@ -132,6 +134,7 @@ def convert(
     fps: Optional[float] = None,
     ignore_residual: bool = False,
     take: Optional[str] = None,
+    gait_events: bool = False,
     fill_gaps: bool = False,
     max_gap: Optional[float] = None,
     key_error: Optional[float] = None,

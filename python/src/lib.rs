@@ -396,7 +396,12 @@ fn read(py: Python<'_>, path: PathBuf, flags: Vec<String>) -> PyResult<Take> {
         let mut args = vec!["inspect".to_string(), path_arg(&path)];
         args.extend(flags.iter().cloned());
         let Command::Inspect(a) = parse(args)? else { unreachable!("parsed as inspect") };
-        load(&a.input, &path)
+        let mut take = load(&a.input, &path)?;
+        // gait_events=True: the detected events join the Take's, and what the detection warns of its warnings
+        let mut notes = Vec::new();
+        a.gait.apply(&mut take, &path, false, &mut notes)?;
+        take.warnings.extend(notes);
+        Ok(take)
     };
     match py.detach(run) {
         Ok(take) => Ok(Take::new(take, path, flags)),
@@ -484,10 +489,15 @@ fn segment(py: Python<'_>, src: &Bound<'_, PyAny>, flags: Vec<String>) -> PyResu
             let signal = mocapseg::segment::signal_io::read_signal(&path)?;
             mocapseg::analysis::analyse_signal(&signal, a.analysis.rate.unwrap_or(1.0), &options)?.0
         } else {
-            let take = take_of(&src, &a.read, &flags)?;
+            let mut take = take_of(&src, &a.read, &flags)?;
             a.analysis.check_format(&path, take.source.format)?;
+            let gait = if a.gait.gait_events {
+                a.gait.apply(take.to_mut(), &path, false, &mut warnings)?
+            } else {
+                None
+            };
             warnings.extend(cli::path_warnings(&take, &path));
-            match mocapseg::analysis::analyse_take(&take, &options) {
+            let mut annotation = match mocapseg::analysis::analyse_take(&take, &options) {
                 Ok((annotation, _)) => {
                     warnings.extend(analysis_warnings(&path, &annotation));
                     annotation
@@ -498,7 +508,9 @@ fn segment(py: Python<'_>, src: &Bound<'_, PyAny>, flags: Vec<String>) -> PyResu
                     annotation
                 }
                 Err(e) => return Err(e.into()),
-            }
+            };
+            annotation.gait_events = gait.unwrap_or_default();
+            annotation
         };
         Ok((serde_json::to_string(&annotation)?, warnings))
     };
@@ -525,10 +537,12 @@ fn convert(
         }
         let analysis = a.analysis.options(false)?;
         mocapseg::write::check_not_input(&path, &dst)?;
-        let take = take_of(&src, &a.read, &flags)?;
+        let mut take = take_of(&src, &a.read, &flags)?;
         a.analysis.check_format(&path, take.source.format)?;
         let mut write = mocapseg::write::WriteOptions::default();
         let mut notes = Vec::new();
+        let gait =
+            if a.gait.gait_events { a.gait.apply(take.to_mut(), &path, false, &mut notes)? } else { None };
         if let Some(analysis) = &analysis {
             match mocapseg::analysis::analyse_take(&take, analysis) {
                 Ok((annotation, _)) => {
@@ -540,6 +554,14 @@ fn convert(
                 }
                 Err(e) => return Err(e.into()),
             }
+        }
+        if let Some(events) = gait.filter(|e| !e.is_empty()) {
+            write
+                .annotation
+                .get_or_insert_with(|| {
+                    mocapseg::annotation::Annotation::without_analysis(take.frame_rate, take.frames)
+                })
+                .gait_events = events;
         }
         if let Some(d) = a.key_error {
             // sparse keys as `convert --key-error`; write_any refuses them for formats that key every frame

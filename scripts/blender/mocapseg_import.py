@@ -36,7 +36,8 @@ use this script, not File > Import > glTF, for an annotated file.
 USD (.usda written by mocapseg): bpy.ops.wm.usd_import makes the armature (or the points) and its action;
 the annotation is read from the layer's customLayerData.mocapseg.annotation (the .usda text is parsed here:
 Blender's Python has no pxr module). The same timeline and pose markers (segment boundaries from the
-document's segments, contacts from its bodies' `contacts`) are made (pose markers on the
+document's segments, contacts from its bodies' `contacts`; timeline markers at the detected gait events of its
+`gait_events`, named "Left Foot Strike 1 (detected)" as the glTF's are) are made (pose markers on the
 armature's action; a marker-only take has no per-body action in Blender's USD import, so none there), and
 the rate comes from timeCodesPerSecond. USD has no clips: no strips.
 
@@ -346,6 +347,19 @@ def _place_strip(obj, name, start, action, slot):
     raise MocapsegImportError("Blender refused an NLA strip %r at frame %d on %r" % (name, start, obj.name))
 
 
+def gait_event_entries(annotation):
+    """[(name, frame, "event")] of the annotation's `gait_events` (`--gait-events`), named as the glTF
+    writer names their markers: "<context> <label> <n> (detected)", n counting each side and kind from 1."""
+    out, counts = [], {}
+    for e in _dict(annotation).get("gait_events") or []:
+        e = _dict(e)
+        key = (e.get("context"), e.get("label"))
+        counts[key] = counts.get(key, 0) + 1
+        name = " ".join(str(p) for p in (e.get("context"), e.get("label"), counts[key]) if p) + " (detected)"
+        out.append((name, e.get("frame"), "event"))
+    return out
+
+
 def marker_wanted(kind, episode_markers):
     """Whether a take marker of this kind becomes a timeline marker: activities, events and markers without
     a kind always; episodes only when asked."""
@@ -509,6 +523,7 @@ def import_usd_annotated(path, episode_markers=False, contact_markers=True):
         if episode_markers:
             for e in whole.get("episodes") or []:
                 entries.append(("%s:%s" % (e.get("id"), e.get("label")), e.get("start"), "episode"))
+        entries.extend(gait_event_entries(annotation))
         taken = set()
         for name, frame, kind in entries:
             if not isinstance(frame, int):

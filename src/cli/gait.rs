@@ -60,7 +60,21 @@ impl GaitArgs {
                 feet.iter().map(|f| gait::context(f.side)).collect::<Vec<_>>().join(", ")
             ));
         }
-        take.events.extend(gait::take_events(take, &events));
+        // a file this option wrote already holds these: they are not added twice (a lab's event at the
+        // same frame stays beside the detected one, each with its source)
+        let half_frame = 0.5 / take.frame_rate;
+        let new: Vec<mocapseg::take::Event> = gait::take_events(take, &events)
+            .into_iter()
+            .filter(|e| {
+                !take.events.iter().any(|o| {
+                    gait::is_detected(o)
+                        && o.label == e.label
+                        && o.context == e.context
+                        && (o.time - e.time).abs() < half_frame
+                })
+            })
+            .collect();
+        take.events.extend(new);
         let rate = take.frame_rate;
         Ok(Some(
             events

@@ -569,15 +569,18 @@ impl GltfDocument {
         let mut events: Vec<&crate::take::Event> =
             take.events.iter().filter(|e| e.time.is_finite()).collect();
         events.sort_by(|a, b| a.time.total_cmp(&b.time));
-        let mut repeats: std::collections::HashMap<(String, String), usize> = Default::default();
+        let mut repeats: std::collections::HashMap<(String, String, bool), usize> = Default::default();
         for e in events {
-            let n = repeats.entry((e.context.clone(), e.label.clone())).or_insert(0);
+            // a detected gait event is told from the lab's by its name, and numbered apart from them
+            let detected = crate::gait::is_detected(e);
+            let n = repeats.entry((e.context.clone(), e.label.clone(), detected)).or_insert(0);
             *n += 1;
-            let base = [e.context.trim(), e.label.trim(), &n.to_string()]
-                .into_iter()
-                .filter(|p| !p.is_empty())
-                .collect::<Vec<_>>()
-                .join(" ");
+            let base =
+                [e.context.trim(), e.label.trim(), &n.to_string(), if detected { "(detected)" } else { "" }]
+                    .into_iter()
+                    .filter(|p| !p.is_empty())
+                    .collect::<Vec<_>>()
+                    .join(" ");
             mark(&base, "event", e.time - shift);
         }
 
