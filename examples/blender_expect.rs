@@ -9,7 +9,8 @@
 //! worked out here from the Take and the annotation by the naming rules `GltfDocument::annotate`
 //! documents, not read back from the file: the action names (take, then one per activity and episode
 //! occurrence), the timeline markers (one per activity start and per episode start, with their kind, and
-//! one per event), the pose markers (every body's segment starts and its floor contacts' starts and ends,
+//! one per event: the file's and, for a marker take, the gait events `--gait-events` detects, which the
+//! `.usda` carries in its annotation), the pose markers (every body's segment starts and its floor contacts' starts and ends,
 //! on the action of its bone or of its markers' objects), the strips, the skin's joint count, one bone's world position by the Take's own
 //! forward kinematics (BVH) or a few markers' positions and visibility (C3D), each at three frames.
 //!
@@ -33,7 +34,12 @@ fn main() -> anyhow::Result<()> {
         [i, g, e, u] => (i, g, e, Some(u)),
         _ => anyhow::bail!("usage: blender_expect IN.{{bvh,c3d}} OUT.glb OUT.expect.json [OUT.usda]"),
     };
-    let take = open(Path::new(input), &ReadOptions::default())?;
+    let mut take = open(Path::new(input), &ReadOptions::default())?;
+    // A marker take also gets its detected gait events (`--gait-events`), beside the lab's.
+    let feet = mocapseg::gait::foot_markers(&take);
+    let gait_events = mocapseg::gait::detect(&take, &feet, &Default::default());
+    let detected = mocapseg::gait::take_events(&take, &gait_events);
+    take.events.extend(detected);
     // The real analysis, as `mocapseg convert --segments 6 --episodes` runs it (Plug-in Gait bodies for C3D).
     let options = analysis::Options {
         model: analysis::ModelChoice::Newton,
@@ -54,6 +60,7 @@ fn main() -> anyhow::Result<()> {
         whole_body: analysis::WholeBodyEpisodes::default(),
     };
     let mut annotation = analysis::analyse_take(&take, &options)?.0;
+    annotation.gait_events = mocapseg::gait::annotation(&take, &gait_events);
     if let Some(w) = annotation.whole_body.as_mut().filter(|w| w.activities.is_empty()) {
         let half = take.frames / 2;
         for (id, (start, end)) in [(0, half), (half, take.frames)].into_iter().enumerate() {
@@ -181,13 +188,15 @@ fn main() -> anyhow::Result<()> {
         markers.iter().filter_map(|m| m["name"].as_str().map(String::from)).collect();
     let mut events: Vec<_> = take.events.iter().collect();
     events.sort_by(|a, b| a.time.total_cmp(&b.time));
-    let mut counts: HashMap<(&str, &str), usize> = HashMap::new();
+    let mut counts: HashMap<(&str, &str, bool), usize> = HashMap::new();
     for e in events {
-        let n = counts.entry((&e.context, &e.label)).and_modify(|n| *n += 1).or_insert(1);
-        let name = format!("{} {} {n}", e.context, e.label);
+        // a detected gait event is numbered apart from the lab's, and named so
+        let detected = mocapseg::gait::is_detected(e);
+        let n = counts.entry((&e.context, &e.label, detected)).and_modify(|n| *n += 1).or_insert(1);
+        let name = format!("{} {} {n}{}", e.context, e.label, if detected { " (detected)" } else { "" });
         assert!(names.insert(name.clone()), "event name {name} repeats");
         let seconds = e.time - (take.first_frame - 1) as f64 / rate;
-        markers.push(json!({"name": name, "frame": round(seconds), "kind": "event"}));
+        markers.push(json!({"name": name, "frame": round(seconds), "kind": "event", "detected": detected}));
     }
 
     // Three frames: inside the first episode, inside the second, the last frame.

@@ -299,8 +299,11 @@ def check_usd_file(usda, expect, c, tag, episode_markers):
     if expect["bones"]:
         c.check(len(r["armatures"]) == 1, "%s: %d armatures, expected 1" % (tag, len(r["armatures"])))
     have = sorted((m.frame, m.name) for m in scene.timeline_markers)
+    # USD carries the annotation, not the glTF's markers: activities, episodes (an option) and the
+    # detected gait events of its `gait_events`; the lab's events are in the layer's `events` only
     want = sorted((m["frame"], cut(m["name"])) for m in expect["markers"]
-                  if m.get("kind") == "activity" or (m.get("kind") == "episode" and episode_markers))
+                  if m.get("kind") == "activity" or (m.get("kind") == "episode" and episode_markers)
+                  or (m.get("kind") == "event" and m.get("detected")))
     c.check(have == want, "%s: markers %s, expected %s" % (tag, have[:6], want[:6]))
     if expect["bones"]:
         check_pose_markers(expect, r, c, tag, contact_markers=episode_markers)

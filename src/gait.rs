@@ -359,6 +359,21 @@ pub fn take_events(take: &Take, events: &[GaitEvent]) -> Vec<Event> {
         .collect()
 }
 
+/// The events as the annotation lists them (`gait_events`): frame and `frame / rate` seconds, source
+/// `detected`.
+pub fn annotation(take: &Take, events: &[GaitEvent]) -> Vec<crate::annotation::GaitEventAnnotation> {
+    events
+        .iter()
+        .map(|e| crate::annotation::GaitEventAnnotation {
+            label: e.kind.label().into(),
+            context: context(e.side).into(),
+            frame: e.frame,
+            time: e.frame as f64 / take.frame_rate,
+            source: "detected".into(),
+        })
+        .collect()
+}
+
 /// Whether a take's event was detected by mocapseg (now, or in the file it was read from).
 pub fn is_detected(e: &Event) -> bool {
     e.origin == "detected" || e.description.ends_with(DETECTED)

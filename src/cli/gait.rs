@@ -75,19 +75,7 @@ impl GaitArgs {
             })
             .collect();
         take.events.extend(new);
-        let rate = take.frame_rate;
-        Ok(Some(
-            events
-                .iter()
-                .map(|e| GaitEventAnnotation {
-                    label: e.kind.label().into(),
-                    context: gait::context(e.side).into(),
-                    frame: e.frame,
-                    time: e.frame as f64 / rate,
-                    source: "detected".into(),
-                })
-                .collect(),
-        ))
+        Ok(Some(gait::annotation(take, &events)))
     }
 }
 
