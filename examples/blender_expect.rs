@@ -35,8 +35,8 @@ fn main() -> anyhow::Result<()> {
         _ => anyhow::bail!("usage: blender_expect IN.{{bvh,c3d}} OUT.glb OUT.expect.json [OUT.usda]"),
     };
     let mut take = open(Path::new(input), &ReadOptions::default())?;
-    // A marker take also gets its detected gait events (`--gait-events`), beside the lab's.
-    let feet = mocapseg::gait::foot_markers(&take);
+    // The take's detected gait events (`--gait-events`), beside the lab's.
+    let feet = mocapseg::gait::find_feet(&take);
     let gait_events = mocapseg::gait::detect(&take, &feet, &Default::default());
     let detected = mocapseg::gait::take_events(&take, &gait_events);
     take.events.extend(detected);

@@ -1,5 +1,5 @@
 //! Gait events: `Foot Strike` and `Foot Off` per side, where a gait lab's force plates put them, found
-//! from the take's foot markers (`--gait-events`).
+//! from the take's foot markers, or a skeleton's foot and toe joints (`--gait-events`).
 //!
 //! # How
 //! Per side, the foot's markers are found by name ([`foot_markers`]: heel, toe, ankle and other foot
@@ -13,6 +13,9 @@
 //! - **foot off**: the frame, nearest the stance's end and within the same window, at which the toe's
 //!   vertical velocity rises through +[`GaitOptions::off_speed`] (the toe leaves the floor); the
 //!   stance's end where there is none.
+//!
+//! A skeleton take's feet are the joints the humanoid names foot (the ankle, standing for the heel) and
+//! toes (its end site, the toe's tip, else the joint) on each side ([`find_feet`]).
 //!
 //! A stance that starts at the take's first frame has no strike, one that ends at its last no off. Where
 //! a take has no heel marker the ankle stands for it, where it has no toe marker the ankle too; where a
@@ -160,18 +163,102 @@ pub fn foot_role(label: &str) -> Option<(Side, Role)> {
     Some((side, role))
 }
 
-/// One side's foot markers (indices into the take's markers).
+/// One side's foot: the points (indices into [`Feet::tracks`]) whose heights place its events.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Foot {
     pub side: Side,
-    /// The markers whose vertical velocity places the strike.
+    /// The points whose vertical velocity places the strike (heel markers, else the ankle's).
     pub heel: Vec<usize>,
-    /// ... and the off.
+    /// ... and the off (toe markers; a skeleton's toe joint or its end).
     pub toe: Vec<usize>,
 }
 
-/// The take's feet, left then right; a side without a heel, toe, ankle or foot marker is absent.
-pub fn foot_markers(take: &Take) -> Vec<Foot> {
+/// A take's feet and the points they are seen by.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Feet {
+    /// Left then right; a side with no foot found is absent.
+    pub feet: Vec<Foot>,
+    /// Each point's name (a marker's label, a joint's name).
+    pub names: Vec<String>,
+    /// Each point's position per frame, metres in the world, `None` where unseen.
+    pub tracks: Vec<Vec<Option<[f64; 3]>>>,
+}
+
+impl Feet {
+    fn at(&self, i: usize, f: usize) -> Option<[f64; 3]> {
+        self.tracks.get(i)?.get(f).copied().flatten()
+    }
+}
+
+/// The take's feet: from its markers ([`foot_markers`]) or, for a skeleton take, from the joints the
+/// humanoid names foot (the ankle, which stands for the heel) and toes (its end site, else the joint).
+pub fn find_feet(take: &Take) -> Feet {
+    let mut out = Feet { feet: Vec::new(), names: Vec::new(), tracks: Vec::new() };
+    if let Some(m) = take.markers.as_ref() {
+        for (side, heel, toe) in foot_markers(take) {
+            let mut ids = |markers: Vec<usize>| -> Vec<usize> {
+                markers
+                    .into_iter()
+                    .map(|i| {
+                        out.names.push(m.labels[i].clone());
+                        out.tracks.push((0..take.frames).map(|f| position(take, i, f)).collect());
+                        out.tracks.len() - 1
+                    })
+                    .collect()
+            };
+            let (heel, toe) = (ids(heel), ids(toe));
+            out.feet.push(Foot { side, heel, toe });
+        }
+        return out;
+    }
+    let Some(sk) = take.skeleton.as_ref() else { return out };
+    let names: Vec<&str> = sk.joints.iter().map(|j| j.name.as_str()).collect();
+    let parts = humanoid::map_joints(&names);
+    let nj = sk.joints.len();
+    let frames = take.frames.min(sk.rotations.len().checked_div(nj).unwrap_or(0));
+    let find = |segment: Segment, side: Side| {
+        parts.iter().position(|p| *p == Some(humanoid::Part { segment, side: Some(side) }))
+    };
+    // (side, ankle joint, toe joint, the toe's end site if any)
+    let wanted: Vec<(Side, usize, usize, Option<usize>)> = [Side::Left, Side::Right]
+        .into_iter()
+        .filter_map(|side| {
+            let ankle = find(Segment::Foot, side)?;
+            let toe = find(Segment::Toes, side)?;
+            Some((side, ankle, toe, (!sk.joints[toe].end_sites.is_empty()).then_some(0)))
+        })
+        .collect();
+    if wanted.is_empty() {
+        return out;
+    }
+    let mut heel_tracks = vec![Vec::with_capacity(frames); wanted.len()];
+    let mut toe_tracks = vec![Vec::with_capacity(frames); wanted.len()];
+    for f in 0..frames {
+        let w = sk.world_at(f);
+        for (k, &(_, ankle, toe, end)) in wanted.iter().enumerate() {
+            let p = w[ankle].1;
+            heel_tracks[k].push(Some([p.x, p.y, p.z]));
+            let q = match end {
+                Some(e) => w[toe].1 + w[toe].0 * sk.joints[toe].end_sites[e].offset,
+                None => w[toe].1,
+            };
+            toe_tracks[k].push(Some([q.x, q.y, q.z]));
+        }
+    }
+    for (k, (heel, toe)) in heel_tracks.into_iter().zip(toe_tracks).enumerate() {
+        let (side, ankle, toe_joint, _) = wanted[k];
+        out.names.push(sk.joints[ankle].name.clone());
+        out.tracks.push(heel);
+        out.names.push(sk.joints[toe_joint].name.clone());
+        out.tracks.push(toe);
+        out.feet.push(Foot { side, heel: vec![out.tracks.len() - 2], toe: vec![out.tracks.len() - 1] });
+    }
+    out
+}
+
+/// The take's foot markers per side, left then right: `(side, heel markers, toe markers)`, indices into
+/// its markers; a side without a heel, toe, ankle or foot marker is absent.
+pub fn foot_markers(take: &Take) -> Vec<(Side, Vec<usize>, Vec<usize>)> {
     let Some(m) = take.markers.as_ref() else { return Vec::new() };
     // a gait model's outputs (`LAnkleAngles`, `LAnkleForce`) are points named after the foot too
     let outputs = crate::bodies::model_outputs(take);
@@ -208,7 +295,7 @@ pub fn foot_markers(take: &Take) -> Vec<Foot> {
             } else {
                 ankle
             };
-            (!heel.is_empty() && !toe.is_empty()).then_some(Foot { side, heel, toe })
+            (!heel.is_empty() && !toe.is_empty()).then_some((side, heel, toe))
         })
         .collect()
 }
@@ -263,19 +350,19 @@ fn position(take: &Take, i: usize, f: usize) -> Option<[f64; 3]> {
     (p.iter().all(|v| v.is_finite()) && p != [0.0; 3]).then(|| [p[0] as f64, p[1] as f64, p[2] as f64])
 }
 
-/// The mean height of `ids` at frame `f`, where all of them are seen.
-fn height(take: &Take, ids: &[usize], f: usize) -> Option<f64> {
+/// The mean height of points `ids` at frame `f`, where all of them are seen.
+fn height(feet: &Feet, ids: &[usize], f: usize) -> Option<f64> {
     let mut sum = 0.0;
     for &i in ids {
-        sum += position(take, i, f)?[1];
+        sum += feet.at(i, f)?[1];
     }
     Some(sum / ids.len() as f64)
 }
 
 /// The vertical velocity of `ids`' mean height, m/s, per frame: central differences, one-sided at the
 /// take's ends and beside a gap.
-fn vertical_velocity(take: &Take, ids: &[usize], rate: f64) -> Vec<Option<f64>> {
-    let y: Vec<Option<f64>> = (0..take.frames).map(|f| height(take, ids, f)).collect();
+fn vertical_velocity(feet: &Feet, ids: &[usize], frames: usize, rate: f64) -> Vec<Option<f64>> {
+    let y: Vec<Option<f64>> = (0..frames).map(|f| height(feet, ids, f)).collect();
     (0..y.len())
         .map(|f| {
             let prev = if f > 0 { y[f - 1] } else { None };
@@ -307,25 +394,26 @@ fn nearest(candidates: &[usize], at: usize, window: usize) -> usize {
         .unwrap_or(at)
 }
 
-/// The gait events of the take's feet ([`foot_markers`]), in frame order.
-pub fn detect(take: &Take, feet: &[Foot], o: &GaitOptions) -> Vec<GaitEvent> {
+/// The gait events of the take's feet ([`find_feet`]), in frame order.
+pub fn detect(take: &Take, feet: &Feet, o: &GaitOptions) -> Vec<GaitEvent> {
     let rate = take.frame_rate;
-    if take.frames == 0 || rate <= 0.0 || !rate.is_finite() {
+    let frames = take.frames;
+    if frames == 0 || rate <= 0.0 || !rate.is_finite() {
         return Vec::new();
     }
-    let at = |i: usize, f: usize| position(take, i, f);
-    let points = Points { frames: take.frames, at: &at };
-    let every: Vec<usize> = feet.iter().flat_map(|f| f.heel.iter().chain(&f.toe).copied()).collect();
+    let at = |i: usize, f: usize| feet.at(i, f);
+    let points = Points { frames, at: &at };
+    let every: Vec<usize> = feet.feet.iter().flat_map(|f| f.heel.iter().chain(&f.toe).copied()).collect();
     let Some(floor) = contacts::floor(&points, &every) else { return Vec::new() };
     let window = ((o.window * rate).round() as usize).max(2);
     let mut out = Vec::new();
-    for foot in feet {
+    for foot in &feet.feet {
         let mut ids: Vec<usize> = foot.heel.iter().chain(&foot.toe).copied().collect();
         ids.sort_unstable();
         ids.dedup();
         let stances = contacts::contacts(&points, &ids, rate, floor, &ContactOptions::default());
-        let strikes = rises_through(&vertical_velocity(take, &foot.heel, rate), -o.strike_speed);
-        let offs = rises_through(&vertical_velocity(take, &foot.toe, rate), o.off_speed);
+        let strikes = rises_through(&vertical_velocity(feet, &foot.heel, frames, rate), -o.strike_speed);
+        let offs = rises_through(&vertical_velocity(feet, &foot.toe, frames, rate), o.off_speed);
         for [start, end] in stances {
             if start > 0 {
                 out.push(GaitEvent {
@@ -334,7 +422,7 @@ pub fn detect(take: &Take, feet: &[Foot], o: &GaitOptions) -> Vec<GaitEvent> {
                     kind: Kind::Strike,
                 });
             }
-            if end < take.frames {
+            if end < frames {
                 out.push(GaitEvent { frame: nearest(&offs, end, window), side: foot.side, kind: Kind::Off });
             }
         }

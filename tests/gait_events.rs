@@ -1,7 +1,7 @@
 //! `--gait-events` (`mocapseg::gait`): detected foot strikes and foot offs are written into C3D as Vicon
 //! writes them and read back by ezc3d, beside the file's own events, which stay as they were; they reach
-//! the annotation, glTF markers and USD; a take without feet says so; and on a real gait take held out of
-//! the tuning they fall where the lab put its events.
+//! the annotation, glTF markers and USD; a take without feet says so; a skeleton's feet take turns; and on
+//! a real gait take held out of the tuning they fall where the lab put its events.
 
 #[path = "support/cli.rs"]
 mod cli_support;
@@ -173,8 +173,14 @@ fn detected_events_reach_the_annotation_gltf_markers_and_usd() {
 #[test]
 fn a_take_without_feet_says_so_and_writes_nothing() {
     let d = tmp("nofeet");
-    // a skeleton: no markers
-    let bvh = sample("xia_angry_13_000.bvh");
+    // a skeleton whose joints name no foot: the walk with its joints renamed
+    let mut take =
+        mocapseg::read::open(&sample("pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh"), &Default::default()).unwrap();
+    for (i, j) in take.skeleton.as_mut().unwrap().joints.iter_mut().enumerate() {
+        j.name = format!("J{i}");
+    }
+    let bvh = d.join("joints.bvh");
+    mocapseg::write::write_any(&take, &bvh, &Default::default()).unwrap();
     let out = d.join("x.c3d");
     let o = bin()
         .args(["convert".as_ref(), bvh.as_os_str(), "-o".as_ref(), out.as_os_str(), "--gait-events".as_ref()])
@@ -184,7 +190,7 @@ fn a_take_without_feet_says_so_and_writes_nothing() {
     let e = stderr(&o);
     assert_eq!(e.trim().lines().count(), 1, "one line: {e}");
     assert!(
-        e.contains("--gait-events") && e.contains("xia_angry_13_000.bvh") && e.contains("no markers"),
+        e.contains("--gait-events") && e.contains("joints.bvh") && e.contains("no joints named foot"),
         "{e}"
     );
     assert!(!out.exists(), "nothing written");
@@ -270,4 +276,20 @@ fn on_a_held_out_gait_take_the_events_fall_where_the_lab_put_them() {
     // no more events than the walk has, give or take the stances cut by the take's ends
     assert!(found.len() <= lab.len() + 3, "{} events found for the lab's {}", found.len(), lab.len());
     assert!(hit >= 7, "{hit} of the lab's 8 events within 2 frames of a detected one");
+}
+
+#[test]
+fn a_skeletons_feet_take_turns() {
+    // the shipped 1064-frame walk (BVH): its LeftFoot/RightFoot and toe joints give the events
+    let input = sample("pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh");
+    let o = run(&["segment".as_ref(), input.as_os_str(), "--json".as_ref(), "--gait-events".as_ref()]);
+    let doc: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let events = doc["gait_events"].as_array().unwrap();
+    for side in ["Left", "Right"] {
+        let kinds: Vec<&str> =
+            events.iter().filter(|e| e["context"] == side).map(|e| e["label"].as_str().unwrap()).collect();
+        assert!(kinds.len() >= 8, "{side}: {kinds:?}");
+        // a foot strikes, leaves, strikes again: never two strikes without an off between them
+        assert!(kinds.windows(2).all(|w| w[0] != w[1]), "{side}: {kinds:?}");
+    }
 }

@@ -8,14 +8,15 @@ use clap::Args;
 use mocapseg::annotation::{Annotation, GaitEventAnnotation};
 use mocapseg::gait;
 
-/// Gait events (marker inputs: C3D, TRC).
+/// Gait events (marker takes; skeletons with foot and toe joints).
 #[derive(Debug, Clone, Args)]
 pub struct GaitArgs {
     /// Find `Foot Strike` and `Foot Off` events (context Left/Right) from the foot markers (heel, toe,
-    /// ankle: LHEE, LTOE, LANK, ...) and the feet's floor contacts, and write them with the take's own
+    /// ankle: LHEE, LTOE, LANK, ...; a skeleton's foot and toe joints) and the feet's floor contacts, and
+    /// write them with the take's own
     /// events (C3D EVENT group as Vicon writes it, glTF and Blender markers, USD layer data) and in the
-    /// annotation (`gait_events`). The file's own events are kept as they are. A take without named foot
-    /// markers is an error (in `batch`, a warning).
+    /// annotation (`gait_events`). The file's own events are kept as they are. A take without named feet is an
+    /// error (in `batch`, a warning).
     ///
     /// Example: mocapseg convert samples/c3dorg-s03_gait-pig.c3d -o events.c3d --gait-events
     #[arg(long)]
@@ -36,10 +37,11 @@ impl GaitArgs {
         if !self.gait_events {
             return Ok(None);
         }
-        let feet = gait::foot_markers(take);
-        if feet.is_empty() {
+        let feet = gait::find_feet(take);
+        if feet.feet.is_empty() {
             let what = if take.markers.is_none() {
-                "it has no markers (a skeleton take)".to_string()
+                "its skeleton has no joints named foot and toe on either side (LeftFoot and LeftToeBase, ...)"
+                    .to_string()
             } else {
                 "none of its markers names a heel, toe, ankle or foot marker of a side (LHEE, RTOE, LANK, \
                  R.TO, LFT1, ...)"
@@ -57,7 +59,7 @@ impl GaitArgs {
             notes.push(format!(
                 "{}: --gait-events: the feet ({}) never strike or leave the floor: no gait events",
                 input.display(),
-                feet.iter().map(|f| gait::context(f.side)).collect::<Vec<_>>().join(", ")
+                feet.feet.iter().map(|f| gait::context(f.side)).collect::<Vec<_>>().join(", ")
             ));
         }
         // a file this option wrote already holds these: they are not added twice (a lab's event at the

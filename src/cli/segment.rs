@@ -26,7 +26,7 @@ pub fn run(args: &SegmentArgs) -> anyhow::Result<ExitCode> {
     let (mut annotation, timings) = if is_signal(&args.input) {
         if args.gait.gait_events {
             return Err(usage(format!(
-                "--gait-events applies to captures (C3D, TRC); {} is a signal",
+                "--gait-events applies to captures (markers or a skeleton); {} is a signal",
                 args.input.display()
             )));
         }
