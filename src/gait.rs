@@ -17,7 +17,9 @@
 //! A skeleton take's feet are the joints the humanoid names foot (the ankle, standing for the heel) and
 //! toes (its end site, the toe's tip, else the joint) on each side ([`find_feet`]).
 //!
-//! A stance that starts at the take's first frame has no strike, one that ends at its last no off. Where
+//! A stance that starts at the take's first frame has no strike, one that ends at its last no off; one
+//! shorter than [`GaitOptions::shortest_stance`] from strike to off is none. A foot that never rests (on
+//! a treadmill, whose belt carries the stance foot) has no contacts, and so no events. Where
 //! a take has no heel marker the ankle stands for it, where it has no toe marker the ankle too; where a
 //! foot's markers have no such names (`LFT1..3`), the one farthest back along the direction of travel is
 //! the heel and the one farthest forward the toe.
@@ -97,11 +99,14 @@ pub struct GaitOptions {
     pub off_speed: f64,
     /// How far from a contact's end an event may move, seconds (at least 2 frames).
     pub window: f64,
+    /// A stance shorter than this, from strike to off, is none, seconds (at least 2 frames): a running
+    /// stance lasts some 0.2 s.
+    pub shortest_stance: f64,
 }
 
 impl Default for GaitOptions {
     fn default() -> Self {
-        GaitOptions { strike_speed: 0.1, off_speed: 0.4, window: 0.15 }
+        GaitOptions { strike_speed: 0.1, off_speed: 0.4, window: 0.15, shortest_stance: 0.1 }
     }
 }
 
@@ -396,8 +401,11 @@ fn nearest(candidates: &[usize], at: usize, window: usize) -> usize {
 
 /// The gait events of the take's feet ([`find_feet`]), in frame order.
 pub fn detect(take: &Take, feet: &Feet, o: &GaitOptions) -> Vec<GaitEvent> {
-    let rate = take.frame_rate;
-    let frames = take.frames;
+    detect_on(feet, take.frames, take.frame_rate, o)
+}
+
+/// [`detect`] on `frames` frames at `rate` Hz.
+fn detect_on(feet: &Feet, frames: usize, rate: f64, o: &GaitOptions) -> Vec<GaitEvent> {
     if frames == 0 || rate <= 0.0 || !rate.is_finite() {
         return Vec::new();
     }
@@ -406,6 +414,7 @@ pub fn detect(take: &Take, feet: &Feet, o: &GaitOptions) -> Vec<GaitEvent> {
     let every: Vec<usize> = feet.feet.iter().flat_map(|f| f.heel.iter().chain(&f.toe).copied()).collect();
     let Some(floor) = contacts::floor(&points, &every) else { return Vec::new() };
     let window = ((o.window * rate).round() as usize).max(2);
+    let shortest = ((o.shortest_stance * rate).round() as usize).max(2);
     let mut out = Vec::new();
     for foot in &feet.feet {
         let mut ids: Vec<usize> = foot.heel.iter().chain(&foot.toe).copied().collect();
@@ -415,15 +424,18 @@ pub fn detect(take: &Take, feet: &Feet, o: &GaitOptions) -> Vec<GaitEvent> {
         let strikes = rises_through(&vertical_velocity(feet, &foot.heel, frames, rate), -o.strike_speed);
         let offs = rises_through(&vertical_velocity(feet, &foot.toe, frames, rate), o.off_speed);
         for [start, end] in stances {
-            if start > 0 {
-                out.push(GaitEvent {
-                    frame: nearest(&strikes, start, window),
-                    side: foot.side,
-                    kind: Kind::Strike,
-                });
+            let strike = (start > 0).then(|| nearest(&strikes, start, window));
+            let off = (end < frames).then(|| nearest(&offs, end, window));
+            // a stance is never this short, even running: a foot that only slows for a moment (a
+            // treadmill's belt carries the stance foot) is not on the floor
+            if strike.unwrap_or(start) + shortest > off.unwrap_or(end) {
+                continue;
             }
-            if end < frames {
-                out.push(GaitEvent { frame: nearest(&offs, end, window), side: foot.side, kind: Kind::Off });
+            if let Some(frame) = strike {
+                out.push(GaitEvent { frame, side: foot.side, kind: Kind::Strike });
+            }
+            if let Some(frame) = off {
+                out.push(GaitEvent { frame, side: foot.side, kind: Kind::Off });
             }
         }
     }
@@ -470,6 +482,60 @@ pub fn is_detected(e: &Event) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One foot at 100 Hz walking at 1.2 m/s (+X): swing, then the heel comes down (at rest from frame
+    /// 50), the toe lands after it, both rest, and the toe leaves (rising from frame 110) after the heel
+    /// has lifted; then a second swing and an 8-frame touch of the heel that is no stance.
+    fn walk() -> Feet {
+        let n = 200;
+        let mut heel = Vec::with_capacity(n);
+        let mut toe = Vec::with_capacity(n);
+        for f in 0..n {
+            let t = f as f64;
+            // the heel: 10 cm up, down by 1 cm a frame over frames 45..50, still until 100, then up again
+            let hy = match f {
+                0..45 => 0.10,
+                45..50 => 0.10 - 0.01 * (t - 45.0),
+                50..100 => 0.05,
+                100..130 => 0.05 + 0.004 * (t - 100.0),
+                130..160 => 0.17,
+                160..168 => 0.05, // a touch, still, far shorter than any stance
+                _ => 0.17,
+            };
+            // the toe lands 5 frames after the heel and leaves 10 frames after it, accelerating upwards
+            let ty = match f {
+                0..50 => 0.10,
+                50..55 => 0.10 - 0.012 * (t - 50.0),
+                55..110 => 0.04,
+                110..140 => 0.04 + 0.0015 * (t - 110.0).powi(2),
+                _ => 0.2,
+            };
+            let x = match f {
+                0..50 => 1.2 * t / 100.0,
+                50..110 => 0.6,
+                160..168 => 1.2,
+                _ => 0.6 + 1.2 * (t - 110.0) / 100.0,
+            };
+            heel.push(Some([x, hy, 0.0]));
+            toe.push(Some([x + 0.2, ty, 0.0]));
+        }
+        Feet {
+            feet: vec![Foot { side: Side::Left, heel: vec![0], toe: vec![1] }],
+            names: vec!["LHEE".into(), "LTOE".into()],
+            tracks: vec![heel, toe],
+        }
+    }
+
+    #[test]
+    fn a_strike_is_where_the_heel_comes_down_and_an_off_where_the_toe_rises() {
+        let events = detect_on(&walk(), 200, 100.0, &GaitOptions::default());
+        let found: Vec<(usize, Kind)> = events.iter().map(|e| (e.frame, e.kind)).collect();
+        // the heel's velocity by central differences is -0.5 m/s at frame 50 (its last step down is from
+        // 49 to 50) and 0 at 51, where it rises through -0.1 m/s; the toe's is 0.3·(f − 110) m/s from
+        // frame 110, through +0.4 at 112
+        assert_eq!(found, vec![(51, Kind::Strike), (112, Kind::Off)], "the touch at 160 is no stance");
+        assert!(events.iter().all(|e| e.side == Side::Left));
+    }
 
     #[test]
     fn foot_markers_are_read_by_name() {
