@@ -26,7 +26,7 @@ Takes: the six c3d.org s02 files are one capture in six encodings: only s02_pc_r
 whose markers name no foot (s18: P1..P45) is listed, and left out of the figures, for both methods.
 TRC: no TRC take in ../shared/data carries events (the format has no place for them).
 
-Usage: .venv/bin/python scripts/measure_gait_events.py [--tol N]   (about 5 s)
+Usage: .venv/bin/python scripts/measure_gait_events.py [--tol N]   (about 10 s)
 Exits non-zero if a run fails or a lab event did not survive the conversion.
 """
 
@@ -226,7 +226,7 @@ def main():
     for f in failures:
         print(f"   FAILED: {f}")
     print("summary: within +-%d frames: %s" % (tol, "; ".join(summary)))
-    return 1 if any(f.startswith(tuple(n for n, *_ in rows)) and "did not survive" in f for f in failures) else 0
+    return 1 if any("did not survive" in f for f in failures) else 0
 
 
 if __name__ == "__main__":
