@@ -151,6 +151,7 @@ fn annotation(take: &Take, bodies: Vec<BodyAnnotation>, whole: bool) -> Annotati
         whole_body,
         warnings: Vec::new(),
         filled: Vec::new(),
+        gait_events: Vec::new(),
     }
 }
 

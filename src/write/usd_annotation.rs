@@ -494,6 +494,7 @@ mod tests {
             whole_body: None,
             warnings: Vec::new(),
             filled: Vec::new(),
+            gait_events: Vec::new(),
         }
     }
 
