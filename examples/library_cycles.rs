@@ -92,26 +92,22 @@ fn main() -> anyhow::Result<()> {
                 }
             }
             let most = counts.iter().map(|c| c.1).max().unwrap_or(0);
-            let close = summary
-                .activities
-                .windows(2)
-                .filter(|w| {
-                    w[0].descriptor
-                        .distance(&w[1].descriptor, scale, missing)
-                        .is_some_and(|d| d <= lib.settings.threshold)
-                })
-                .count();
+            // cycles `step` apart within the motion distance of each other
+            let within = |step: usize| {
+                summary
+                    .activities
+                    .windows(step + 1)
+                    .filter(|w| {
+                        w[0].descriptor
+                            .distance(&w[step].descriptor, scale, missing)
+                            .is_some_and(|d| d <= lib.settings.threshold)
+                    })
+                    .count()
+            };
+            let close = within(1);
             // a walk's whole-body cycles are its steps, left then right: a cycle and the one after next
             // are the same phase
-            let close2 = summary
-                .activities
-                .windows(3)
-                .filter(|w| {
-                    w[0].descriptor
-                        .distance(&w[2].descriptor, scale, missing)
-                        .is_some_and(|d| d <= lib.settings.threshold)
-                })
-                .count();
+            let close2 = within(2);
             out.push(json!({
                 "activity": [a.start, a.end],
                 "cycles": cycles.len(),

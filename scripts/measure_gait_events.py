@@ -41,6 +41,9 @@ import ezc3d
 import numpy as np
 from scipy.signal import find_peaks
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import measure_understanding as mu  # noqa: E402  (its reading of a lab's foot event labels)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "..", "shared", "data")
 BIN = os.environ.get("MOCAPSEG_BIN") or os.path.join(ROOT, "target", "release", "mocapseg")
@@ -50,15 +53,8 @@ DETECTED = "(detected by mocapseg)"
 
 
 def foot_event(context, label):
-    """(side 'L'/'R', 'strike'/'off') of a lab's foot event, else None."""
-    text = f"{context} {label}".strip().upper()
-    m = re.fullmatch(r"(LEFT|RIGHT)\s+FOOT (STRIKE|OFF)", text)
-    if m:
-        return m.group(1)[0], "strike" if m.group(2) == "STRIKE" else "off"
-    m = re.fullmatch(r"([LR])(HS|IC|TO|FO)", text)
-    if m:
-        return m.group(1), "strike" if m.group(2) in ("HS", "IC") else "off"
-    return None
+    """(side 'L'/'R', 'strike'/'off') of a lab's foot event, else None (measure_understanding's reading)."""
+    return mu.foot_event({"context": context, "label": label})
 
 
 def lab_events():

@@ -8,9 +8,13 @@
 //! UsdValidation validator finds nothing; the sparse file has fewer time samples. The same check with a
 //! bound below the error the keys reach must fail, so a silent checker cannot pass.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
+#[path = "support/cli.rs"]
+mod cli_support;
+#[path = "support/shared_data.rs"]
+mod shared_data;
 #[path = "support/tools.rs"]
 mod tools;
 
@@ -26,27 +30,8 @@ const FILES: &[&str] = &[
     "gltf/khronos_CesiumMan.glb",
 ];
 
-fn data(rel: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(rel);
-    if p.exists() {
-        return Some(p);
-    }
-    assert!(std::env::var_os("CI").is_none(), "CI must have {}", p.display());
-    eprintln!("skipping: {} is absent", p.display());
-    None
-}
-
-fn convert(input: &Path, output: &Path, extra: &[&str]) {
-    let o = Command::new(env!("CARGO_BIN_EXE_mocapseg"))
-        .arg("convert")
-        .arg(input)
-        .arg("-o")
-        .arg(output)
-        .args(extra)
-        .output()
-        .expect("the binary runs");
-    assert!(o.status.success(), "{}: {}", input.display(), String::from_utf8_lossy(&o.stderr));
-}
+use cli_support::convert_ok as convert;
+use shared_data::required as data;
 
 /// `check_usd_keys.py DENSE SPARSE --bound D --json`: (exit success, its JSON summary when it printed one,
 /// everything it printed).

@@ -10,6 +10,13 @@ pub fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_mocapseg"))
 }
 
+/// `mocapseg convert INPUT -o OUTPUT EXTRA...`, which must succeed.
+pub fn convert_ok(input: &std::path::Path, output: &std::path::Path, extra: &[&str]) {
+    let o =
+        bin().arg("convert").arg(input).arg("-o").arg(output).args(extra).output().expect("the binary runs");
+    assert!(o.status.success(), "{}: {}", input.display(), String::from_utf8_lossy(&o.stderr));
+}
+
 /// The project's root.
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -21,6 +21,18 @@ pub fn path(rel: &str) -> Option<PathBuf> {
     root_with(rel).map(|root| root.join(rel))
 }
 
+/// `../shared/data/<rel>` when it is there, or `None` (the caller skips) outside CI; in CI (`CI` set) a
+/// missing file fails the test instead of skipping it.
+pub fn required(rel: &str) -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data").join(rel);
+    if p.exists() {
+        return Some(p);
+    }
+    assert!(std::env::var_os("CI").is_none(), "CI must have {}", p.display());
+    eprintln!("skipping: {} is absent", p.display());
+    None
+}
+
 /// `../shared/data/<rel>` and its bytes, or `None` (the caller skips).
 pub fn read(rel: &str) -> Option<(PathBuf, Vec<u8>)> {
     let p = path(rel)?;
