@@ -57,13 +57,13 @@ def true_boundaries(trial):
     return [WINDOW * i for i in range(1, len(x)) if x[i] != x[i - 1]]
 
 
-def joint_angles(path):
-    """Every rotation channel (radians, unwrapped), one sample per label window (its first frame), z-scored;
-    constant channels dropped."""
+def joint_angles(path, step=WINDOW):
+    """Every rotation channel (radians, unwrapped), one sample per `step` frames (a label window's first
+    frame by default), z-scored; constant channels dropped."""
     _, _, rows, ch = mu.read_bvh(path)
     idx = [i for i, (j, c) in enumerate(ch) if j and c.lower().endswith("rotation")]
     data = np.array([[float(r[i]) for i in idx] for r in rows if len(r) == len(ch)])
-    x = np.unwrap(np.radians(data), axis=0)[::WINDOW]
+    x = np.unwrap(np.radians(data), axis=0)[::step]
     sd = x.std(axis=0)
     x = x[:, sd > 1e-9]
     return (x - x.mean(axis=0)) / x.std(axis=0)
@@ -75,11 +75,18 @@ def baselines(path, k):
 
     x = joint_angles(path)
     n = len(x)
-    pelt = rpt.Pelt(model="rbf").fit(x).predict(pen=float(np.log(n)))[:-1]
+    pelt = pelt_windows(x)
     kcpd = rpt.KernelCPD(kernel="rbf").fit(x).predict(n_bkps=k)[:-1]
     even = [round(i * n / (k + 1)) for i in range(1, k + 1)]
     return {"Pelt": [WINDOW * b for b in pelt], "KernelCPD": [WINDOW * b for b in kcpd],
             "even": [WINDOW * b for b in even]}
+
+
+def pelt_windows(x):
+    """ruptures Pelt(rbf) with the penalty ln n on samples `x`: the boundaries, in samples."""
+    import ruptures as rpt
+
+    return rpt.Pelt(model="rbf").fit(x).predict(pen=float(np.log(len(x))))[:-1]
 
 
 def activity_starts(doc):
@@ -182,43 +189,6 @@ def bandai_takes():
     return out
 
 
-def write_chain(files, out):
-    """The takes end to end, each one's Hips X/Z positions shifted so that it starts where the last ended;
-    returns (junction frames, rate, rows, channels)."""
-    head0, ft, _, ch = mu.read_bvh(os.path.join(BANDAI, files[0]))
-    moved = [i for i, (j, c) in enumerate(ch) if j == "Hips" and c in ("Xposition", "Zposition")]
-    rows, cuts, last = [], [], None
-    for f in files:
-        _, ft_f, r, ch_f = mu.read_bvh(os.path.join(BANDAI, f))
-        if ch_f != ch or abs(ft_f - ft) > 1e-6:
-            raise RuntimeError(f"{f}: channels or frame time differ from {files[0]}")
-        r = [list(x) for x in r if len(x) == len(ch)]
-        if last is not None:
-            shift = [float(last[i]) - float(r[0][i]) for i in moved]
-            for x in r:
-                for i, d in zip(moved, shift):
-                    x[i] = "%.5f" % (float(x[i]) + d)
-            cuts.append(len(rows))
-        rows += r
-        last = r[-1]
-    with open(out, "w") as fh:
-        fh.write(head0.rstrip("\n") + "\nMOTION\n" + f"Frames: {len(rows)}\nFrame Time: {ft}\n")
-        fh.writelines(" ".join(x) + "\n" for x in rows)
-    return cuts, 1.0 / ft, rows, ch
-
-
-def pelt_on_rows(rows, ch, rate):
-    """Pelt(rbf, ln n) on every rotation channel at 10 fps, z-scored, as part A's baseline."""
-    import ruptures as rpt
-
-    idx = [i for i, (j, c) in enumerate(ch) if j and c.lower().endswith("rotation")]
-    step = max(1, round(rate / 10))
-    x = np.unwrap(np.radians(np.array([[float(r[i]) for i in idx] for r in rows])), axis=0)[::step]
-    x = x[:, x.std(axis=0) > 1e-9]
-    x = (x - x.mean(axis=0)) / x.std(axis=0)
-    return [step * b for b in rpt.Pelt(model="rbf").fit(x).predict(pen=float(np.log(len(x))))[:-1]]
-
-
 def chains(tmp, extra):
     """Part C; returns {(group, method, tol): F} for groups "tuned", "held out", "all"."""
     import random
@@ -233,10 +203,13 @@ def chains(tmp, extra):
     for k, style in enumerate(styles):
         pick = random.Random(k).sample(sorted(takes[style]), CHAIN_LEN)
         out = os.path.join(tmp, f"chain_{style}.bvh")
-        cuts, rate, rows, ch = write_chain([takes[style][c] for c in pick], out)
+        # the hips' ground path made continuous: each take starts where the last ended
+        cuts, _, rate = mu.write_concat([(os.path.join(BANDAI, takes[style][c]), 0, None) for c in pick], out,
+                                        continuous=(("Hips", "Xposition"), ("Hips", "Zposition")), time_tol=1e-6)
         doc = mu.run_json(["segment", out, "--episodes", "--json"] + extra)
         _, ours = activity_starts(doc)
-        found = {"mocapseg": ours, "Pelt": pelt_on_rows(rows, ch, rate)}
+        step = max(1, round(rate / 10))  # 10 fps, as part A's baseline
+        found = {"mocapseg": ours, "Pelt": [step * b for b in pelt_windows(joint_angles(out, step))]}
         group = "tuned" if style in tuned else "held out"
         print(f"   {style:14} {group:8} {' '.join(pick)}: cuts (s) {' '.join(f'{c / rate:.1f}' for c in cuts)}; "
               + "; ".join(f"{m} {' '.join(f'{c / rate:.1f}' for c in p)}" for m, p in found.items()))

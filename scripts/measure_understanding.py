@@ -303,17 +303,26 @@ def read_bvh(path):
     return head, frame_time, rows, channels
 
 
-def write_concat(parts, out):
-    """parts: (path, first row, last row exclusive) clips sharing channel layout; the first's hierarchy."""
+def write_concat(parts, out, continuous=(), time_tol=1e-4):
+    """parts: (path, first row, last row exclusive or None) clips sharing channel layout; the first's
+    hierarchy. `continuous`: (joint, channel) pairs (positions) each clip is shifted along so that it starts
+    where the last one ended. Returns (cut frames, clip lengths, rate)."""
     head0, ft0, _, ch0 = read_bvh(parts[0][0])
+    moved = [i for i, c in enumerate(ch0) if c in continuous]
     rows, cuts, lengths = [], [], []
     for path, a, b in parts:
         _, ft, r, ch = read_bvh(path)
         if [c[1] for c in ch] != [c[1] for c in ch0] or [c[0] for c in ch] != [c[0] for c in ch0]:
             raise RuntimeError(f"{path}: channels differ from {parts[0][0]}")
-        if abs(ft - ft0) > 1e-4:
+        if abs(ft - ft0) > time_tol:
             raise RuntimeError(f"{path}: frame time {ft} differs from {ft0}")
         clip = r[a:b]
+        if rows and moved:
+            shift = [float(rows[-1][i]) - float(clip[0][i]) for i in moved]
+            clip = [list(x) for x in clip]
+            for x in clip:
+                for i, d in zip(moved, shift):
+                    x[i] = "%.5f" % (float(x[i]) + d)
         if rows:
             cuts.append(len(rows))
         lengths.append(len(clip))
