@@ -210,30 +210,15 @@ fn our_marker_glb_round_trips_through_the_take() {
 
 /// Joint world positions of `take` at every frame against FK of the file by the `gltf` crate.
 fn against_gltf_crate(path: &Path, take_name: Option<&str>, index: usize) -> (usize, f64) {
-    use gltf_read::{load_glb, load_gltf, origin, pose, read_animation, static_trs};
+    use gltf_read::{origin, pose, read_animation, static_trs};
     let bytes = std::fs::read(path).unwrap();
     let take = reader::read(path, &bytes, take_name).unwrap();
-    let loaded = if bytes.starts_with(b"glTF") {
-        load_glb(&bytes)
-    } else if bytes.windows(5).any(|w| w == b"data:") {
-        load_data_uris(&bytes)
-    } else {
-        load_gltf(path)
-    };
+    let loaded = load_any(path, &bytes);
     let channels = read_animation(&loaded, index);
     let statics = static_trs(&loaded);
     let nodes: Vec<gltf::Node> = loaded.doc.nodes().collect();
     let sk = take.skeleton.as_ref().unwrap();
-    let node_of: Vec<usize> = sk
-        .joints
-        .iter()
-        .map(|j| match nodes.iter().position(|n| n.name() == Some(j.name.as_str())) {
-            Some(n) => n,
-            None => {
-                j.name.strip_prefix("node").and_then(|i| i.parse().ok()).expect("joint named after its node")
-            }
-        })
-        .collect();
+    let node_of = joint_nodes(&nodes, sk);
     let t0 = channels.iter().map(|c| c.times[0] as f64).fold(f64::INFINITY, f64::min);
     let mut worst = 0.0f64;
     for f in 0..take.frames {
@@ -259,6 +244,31 @@ fn against_gltf_crate(path: &Path, take_name: Option<&str>, index: usize) -> (us
 }
 
 /// A .gltf whose buffers are base64 data: URIs, through the `gltf` crate.
+/// The file as the `gltf` crate loads it: a GLB, a .gltf with data URIs, or one with files beside it.
+fn load_any(path: &Path, bytes: &[u8]) -> gltf_read::Loaded {
+    if bytes.starts_with(b"glTF") {
+        gltf_read::load_glb(bytes)
+    } else if bytes.windows(5).any(|w| w == b"data:") {
+        load_data_uris(bytes)
+    } else {
+        gltf_read::load_gltf(path)
+    }
+}
+
+/// The node of each of the skeleton's joints: the node of its name, else the one its `node<i>` name
+/// gives.
+fn joint_nodes(nodes: &[gltf::Node], sk: &mocapseg::take::Skeleton) -> Vec<usize> {
+    sk.joints
+        .iter()
+        .map(|j| match nodes.iter().position(|n| n.name() == Some(j.name.as_str())) {
+            Some(n) => n,
+            None => {
+                j.name.strip_prefix("node").and_then(|i| i.parse().ok()).expect("joint named after its node")
+            }
+        })
+        .collect()
+}
+
 fn load_data_uris(bytes: &[u8]) -> gltf_read::Loaded {
     let g = gltf::Gltf::from_slice(bytes).expect("the gltf crate parses it");
     let buffers = g
@@ -325,29 +335,14 @@ fn at_key_times(
     take_name: Option<&str>,
     index: usize,
 ) -> (usize, usize, f64, f64) {
-    use gltf_read::{load_glb, load_gltf, origin, pose, read_animation, static_trs};
+    use gltf_read::{origin, pose, read_animation, static_trs};
     let take = reader::read(path, bytes, take_name).unwrap();
-    let loaded = if bytes.starts_with(b"glTF") {
-        load_glb(bytes)
-    } else if bytes.windows(5).any(|w| w == b"data:") {
-        load_data_uris(bytes)
-    } else {
-        load_gltf(path)
-    };
+    let loaded = load_any(path, bytes);
     let channels = read_animation(&loaded, index);
     let statics = static_trs(&loaded);
     let nodes: Vec<gltf::Node> = loaded.doc.nodes().collect();
     let sk = take.skeleton.as_ref().unwrap();
-    let node_of: Vec<usize> = sk
-        .joints
-        .iter()
-        .map(|j| match nodes.iter().position(|n| n.name() == Some(j.name.as_str())) {
-            Some(n) => n,
-            None => {
-                j.name.strip_prefix("node").and_then(|i| i.parse().ok()).expect("joint named after its node")
-            }
-        })
-        .collect();
+    let node_of = joint_nodes(&nodes, sk);
     let mut times: Vec<f64> = channels.iter().flat_map(|c| c.times.iter().map(|&t| t as f64)).collect();
     times.sort_by(f64::total_cmp);
     times.dedup_by(|b, a| (*b - *a).abs() < 1e-6);
