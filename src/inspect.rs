@@ -192,14 +192,7 @@ pub fn rate(hz: f64) -> String {
 pub fn render_text(s: &Summary) -> String {
     use std::fmt::Write;
     let mut o = String::new();
-    let format = match s.format {
-        Format::Bvh => "BVH",
-        Format::C3d => "C3D",
-        Format::Trc => "TRC",
-        Format::Acclaim => "ASF/AMC",
-        Format::Gltf => "glTF",
-        Format::Fbx => "FBX",
-    };
+    let format = s.format.name();
     let _ = writeln!(
         o,
         "{}: {format} {} frames @ {} Hz ({:.3} s), first frame {}",

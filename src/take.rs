@@ -73,6 +73,20 @@ pub enum Format {
     Fbx,
 }
 
+impl Format {
+    /// The format's name as messages and `inspect` print it (`BVH`, `ASF/AMC`, `glTF`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Bvh => "BVH",
+            Format::C3d => "C3D",
+            Format::Trc => "TRC",
+            Format::Acclaim => "ASF/AMC",
+            Format::Gltf => "glTF",
+            Format::Fbx => "FBX",
+        }
+    }
+}
+
 /// The axis that points up in the source.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum UpAxis {

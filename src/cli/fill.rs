@@ -38,16 +38,10 @@ impl FillArgs {
     /// `--fill-gaps` on a skeleton input is a usage error: it has no markers to fill.
     pub fn check_format(&self, path: &Path, format: Format) -> anyhow::Result<()> {
         if self.fill_gaps && !matches!(format, Format::C3d | Format::Trc) {
-            let what = match format {
-                Format::Bvh => "BVH",
-                Format::Acclaim => "ASF/AMC",
-                Format::Fbx => "FBX",
-                Format::Gltf => "glTF",
-                Format::C3d | Format::Trc => "marker",
-            };
             return Err(usage(format!(
-                "--fill-gaps applies to marker files (C3D, TRC); {} is a {what} skeleton, which has no gaps",
-                path.display()
+                "--fill-gaps applies to marker files (C3D, TRC); {} is a {} skeleton, which has no gaps",
+                path.display(),
+                format.name()
             )));
         }
         Ok(())

@@ -125,20 +125,9 @@ fn name_disagrees(path: &Path, format: Format) -> Option<String> {
     let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
     Some(format!(
         "the content is {} whatever the name says (.{ext} names {}): read by its content",
-        format_name(format),
-        format_name(named)
+        format.name(),
+        named.name()
     ))
-}
-
-fn format_name(format: Format) -> &'static str {
-    match format {
-        Format::Bvh => "BVH",
-        Format::C3d => "C3D",
-        Format::Trc => "TRC",
-        Format::Acclaim => "ASF/AMC",
-        Format::Gltf => "glTF",
-        Format::Fbx => "FBX",
-    }
 }
 
 fn read_detected(path: &Path, bytes: &[u8], options: &ReadOptions, format: Option<Format>) -> Result<Take> {
