@@ -21,8 +21,8 @@
 //!    partition into stretches of at least [`ActivityOptions::min_seconds`] (`segment::solve::penalised`
 //!    on the generic `segment::signal::L2` cost: piecewise-constant means, PELT, exact). The penalty is
 //!    `pen = β·d·ln n` for `d` z-scored features and `n` windows, `β` = [`ActivityOptions::penalty`]:
-//!    a cut must explain `β·ln n` per feature, Schwarz's criterion (as Pelt's customary `ln n`), so that
-//!    a take twice as long needs only a little more evidence per cut, not twice as much.
+//!    a cut must explain `β·ln n` per feature, Schwarz's criterion (as Pelt's customary `ln n`): a longer
+//!    take, with more places where noise could pass for a cut, asks a little more evidence of each.
 //!    This step over-cuts on purpose (a pause inside a set of squats is a stretch of its own).
 //! 2. Recurrence: the stretches are clustered by Ward's criterion. Two groups merge (cheapest first) while
 //!    `n₁n₂/(n₁+n₂)·‖μ₁−μ₂‖² < β_c·d` (`β_c` = [`ActivityOptions::cluster_penalty`]): the increase of the L2
